@@ -1,0 +1,45 @@
+"""The rtc exception family.
+
+Every error raised on purpose by rtc derives from :class:`RtcError`, and each
+one also subclasses the built-in that describes it (``ValueError`` for bad
+input, ``RuntimeError`` for a simulation that blew up), so callers can catch
+either.
+"""
+
+from __future__ import annotations
+
+
+class RtcError(Exception):
+    """Root of all errors raised on purpose by rtc."""
+
+
+class ModelError(RtcError, ValueError):
+    """A model file or a model parameter is invalid."""
+
+
+class ScenarioError(RtcError, ValueError):
+    """A scenario file or value is invalid."""
+
+
+class SignalError(RtcError, ValueError):
+    """A reference, disturbance or sea-state description is invalid."""
+
+
+class SynthesisError(RtcError, ValueError):
+    """No controller with the requested properties exists, or its data are invalid."""
+
+
+class DivergenceError(RtcError, RuntimeError):
+    """The closed-loop simulation diverged (NaN, a MuJoCo warning, runaway state).
+
+    Attributes:
+        time: simulation time at which the divergence was detected [s].
+        joint: name of the offending joint, or ``None`` when not attributable.
+        log: the log recorded up to that point (a :class:`rtc.sim.Log`), if any.
+    """
+
+    def __init__(self, message: str, *, time: float, joint: str | None = None, log=None):
+        super().__init__(message)
+        self.time = time
+        self.joint = joint
+        self.log = log

@@ -1,0 +1,68 @@
+"""Performance measures of a closed-loop log, and the Table 1 verdict criterion.
+
+All errors are e = r - q [rad] per joint (theta, psi); torques in N m.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from rtc.model import ARM_JOINTS
+
+#: Fraction of the run, at its end, taken as steady state.
+STEADY_FRACTION = 0.2
+#: Verdict: the steady-state RMS error must have decayed below this fraction of the peak error...
+DECAY_RATIO = 1e-3
+#: ...or below this absolute level [rad] (errors that never grew are not held against a joint).
+ABSOLUTE_FLOOR = 1e-6
+
+
+def _window(t: np.ndarray, fraction: float) -> np.ndarray:
+    t0 = t[0] + (1.0 - fraction) * (t[-1] - t[0])
+    return t >= t0
+
+
+def settling_time(t: np.ndarray, e: np.ndarray, *, band: float) -> float:
+    """First time [s] after which |e| stays within ``band`` [rad]; NaN if it never does."""
+    outside = np.flatnonzero(np.abs(e) > band)
+    if outside.size == 0:
+        return float(t[0])
+    if outside[-1] == len(t) - 1:
+        return float("nan")
+    return float(t[outside[-1] + 1])
+
+
+def summarize(log, *, steady_fraction: float = STEADY_FRACTION) -> dict[str, Any]:
+    """Per-joint metrics of a :class:`rtc.sim.Log`.
+
+    Returns a dict with, for each joint, ``steady_state_rms`` (RMS error over the last
+    ``steady_fraction`` of the run) [rad], ``peak_error`` [rad], ``settling_time`` [s]
+    (to within 2% of the peak error), ``rms_torque`` [N m], ``peak_torque`` [N m], and
+    the window used.
+    """
+    t, e, tau = log.t, log.e, log.tau
+    win = _window(t, steady_fraction)
+    out: dict[str, Any] = {"steady_window": [float(t[win][0]), float(t[-1])], "joints": {}}
+    for j, name in enumerate(ARM_JOINTS):
+        peak = float(np.max(np.abs(e[:, j])))
+        out["joints"][name] = {
+            "steady_state_rms": float(np.sqrt(np.mean(e[win, j] ** 2))),
+            "peak_error": peak,
+            "settling_time": settling_time(t, e[:, j], band=max(0.02 * peak, ABSOLUTE_FLOOR)),
+            "rms_torque": float(np.sqrt(np.mean(tau[:, j] ** 2))),
+            "peak_torque": float(np.max(np.abs(tau[:, j]))),
+        }
+    return out
+
+
+def verdict(steady_state_rms: float, peak_error: float) -> bool:
+    """Asymptotic tracking/regulation, judged on a finite run (stated in the README).
+
+    A joint passes when its steady-state RMS error has decayed to at most
+    ``DECAY_RATIO`` (1e-3, i.e. 60 dB) of its peak error, or is below
+    ``ABSOLUTE_FLOOR`` (1e-6 rad). A persistent error (a constant offset, or a
+    sinusoid the controller has no model of) stays comparable to its peak and fails.
+    """
+    return bool(steady_state_rms <= max(DECAY_RATIO * peak_error, ABSOLUTE_FLOOR))

@@ -1,0 +1,281 @@
+"""Scenario files (TOML): schema, validation and defaults in one place.
+
+A scenario names everything a closed-loop run needs::
+
+    name = "fig5"
+    description = "internal-model controller; step on theta, ramp on psi"
+    duration = 60.0                        # [s]
+
+    [model]                                # optional overrides, see rtc.model.PARAMETERS
+    link2_mass = 17.4
+
+    [simulation]
+    control_period = 0.001                 # [s], a multiple of the physics timestep
+    log_period = 0.01                      # [s], a multiple of the control period
+    initial = { theta = 0.0, psi = 0.0, theta_dot = 0.0, psi_dot = 0.0 }
+    rate_limit = 1000.0                    # [rad/s]: beyond it the run is divergent
+
+    [controller]
+    type = "imp"                           # "imp" (internal model) or "pid"
+    compensation = "unbalance"             # "unbalance", "computed_torque" or "none"
+    poles = -1.0                           # closed-loop poles [1/s]: one value (repeated) or a list
+    w0 = 1.0                               # [rad/s] sine frequency of the internal model
+    internal_model = ["ramp", "sine"]      # generators: "step", "ramp", "sine" (at w0), "sine:W"
+    psi_star = 0.0                         # operating point for J1 = M11(psi*) [rad]
+    [controller.psi]                       # per-joint overrides of poles, w0, internal_model, gains
+    w0 = 2.0
+
+    [reference]                            # rad; see rtc.signals.from_dict
+    theta = { type = "step", amplitude = 0.5 }
+    [disturbance]                          # N m, Eq. 3; see rtc.signals.from_dict
+    psi = { type = "ramp", slope = 0.1 }
+    [sea]                                  # see rtc.waves.from_dict
+    type = "still"
+
+    [metrics]
+    steady_fraction = 0.2                  # final fraction of the run taken as steady state
+
+Every error names the file, the key and the reason (:class:`~rtc.errors.ScenarioError`).
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+from rtc import signals, waves
+from rtc.errors import ModelError, ScenarioError, SignalError
+from rtc.model import PARAMETERS
+
+CONTROLLER_TYPES = ("imp", "pid")
+COMPENSATIONS = ("unbalance", "computed_torque", "none")
+_TOP = {"name", "description", "duration", "model", "simulation", "controller", "reference",
+        "disturbance", "sea", "metrics"}
+_SIMULATION = {"control_period", "log_period", "initial", "rate_limit"}
+_INITIAL = ("theta", "psi", "theta_dot", "psi_dot")
+_JOINT_KEYS = {"poles", "w0", "internal_model", "gains", "derivative_filter"}
+_CONTROLLER = {"type", "compensation", "psi_star", "theta", "psi"} | _JOINT_KEYS
+_METRICS = {"steady_fraction"}
+
+
+@dataclass(frozen=True)
+class JointDesign:
+    """Design data for one joint's linear controller.
+
+    Attributes:
+        poles: closed-loop poles [1/s] (a tuple; one value means "all here").
+        w0: sine frequency of the internal model [rad/s].
+        internal_model: generator names ("step", "ramp", "sine", "sine:W").
+        gains: PID gains (Kp, Ki, Kd) when given instead of poles.
+        derivative_filter: PID derivative filter time constant [s].
+    """
+
+    poles: tuple[float, ...] = (-1.0,)
+    w0: float = 1.0
+    internal_model: tuple[str, ...] = ("ramp", "sine")
+    gains: tuple[float, float, float] | None = None
+    derivative_filter: float = 0.01
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """Which controller, with what compensation, designed how (per joint)."""
+
+    type: str = "imp"
+    compensation: str = "unbalance"
+    psi_star: float = 0.0
+    theta: JointDesign = field(default_factory=JointDesign)
+    psi: JointDesign = field(default_factory=JointDesign)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario; see the module docstring for the file format."""
+
+    name: str
+    description: str
+    duration: float
+    model: Mapping[str, Any]
+    control_period: float
+    log_period: float
+    initial: tuple[float, float, float, float]
+    rate_limit: float
+    controller: ControllerSpec
+    reference: signals.JointSignals
+    disturbance: signals.JointSignals
+    sea: Any
+    sea_spec: Mapping[str, Any]
+    steady_fraction: float
+    source: str = "<dict>"
+
+    def with_duration(self, duration: float) -> Scenario:
+        """A copy with another duration [s] (e.g. a shortened test run)."""
+        return replace(self, duration=_positive(self.source, "duration", duration))
+
+
+def _err(source: str, key: str, reason: str) -> ScenarioError:
+    return ScenarioError(f"{source}: {key}: {reason}")
+
+
+def _number(source: str, key: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise _err(source, key, f"must be a number, got {value!r} ({type(value).__name__})")
+    if not math.isfinite(value):
+        raise _err(source, key, f"must be finite, got {value!r}")
+    return float(value)
+
+
+def _positive(source: str, key: str, value: Any) -> float:
+    x = _number(source, key, value)
+    if not x > 0:
+        raise _err(source, key, f"must be > 0, got {x!r}")
+    return x
+
+
+def _table(source: str, key: str, value: Any, allowed: set[str] | tuple[str, ...]) -> Mapping[str, Any]:
+    if not isinstance(value, Mapping):
+        raise _err(source, key, f"must be a table, got {value!r}")
+    unknown = sorted(set(value) - set(allowed))
+    if unknown:
+        raise _err(source, f"{key}.{unknown[0]}" if key else unknown[0],
+                   f"unknown key; valid keys: {', '.join(sorted(allowed))}")
+    return value
+
+
+def _joint_design(source: str, key: str, spec: Mapping[str, Any], base: JointDesign) -> JointDesign:
+    out = {}
+    if "poles" in spec:
+        poles = spec["poles"]
+        poles = [poles] if not isinstance(poles, list) else poles
+        if not poles:
+            raise _err(source, f"{key}.poles", "must not be empty")
+        values = tuple(_number(source, f"{key}.poles[{i}]", p) for i, p in enumerate(poles))
+        bad = [p for p in values if not p < 0]
+        if bad:
+            raise _err(source, f"{key}.poles", f"must lie in the open left half-plane (< 0), got {bad[0]!r}")
+        out["poles"] = values
+    if "w0" in spec:
+        out["w0"] = _positive(source, f"{key}.w0", spec["w0"])
+    if "internal_model" in spec:
+        im = spec["internal_model"]
+        im = [im] if isinstance(im, str) else im
+        if not isinstance(im, list) or not all(isinstance(g, str) for g in im):
+            raise _err(source, f"{key}.internal_model", f"must be a list of names, got {im!r}")
+        for g in im:
+            head, _, w = g.partition(":")
+            if head not in ("step", "ramp", "sine") or (w and head != "sine"):
+                raise _err(source, f"{key}.internal_model",
+                           f"unknown generator {g!r}; valid: 'step', 'ramp', 'sine', 'sine:W'")
+            if w:
+                try:
+                    _positive(source, f"{key}.internal_model", float(w))
+                except ValueError:
+                    raise _err(source, f"{key}.internal_model", f"bad frequency in {g!r}") from None
+        out["internal_model"] = tuple(im)
+    if "gains" in spec:
+        g = spec["gains"]
+        if not isinstance(g, list) or len(g) != 3:
+            raise _err(source, f"{key}.gains", f"must be [Kp, Ki, Kd], got {g!r}")
+        out["gains"] = tuple(_number(source, f"{key}.gains[{i}]", v) for i, v in enumerate(g))
+    if "derivative_filter" in spec:
+        out["derivative_filter"] = _positive(source, f"{key}.derivative_filter", spec["derivative_filter"])
+    return replace(base, **out)
+
+
+def _controller(source: str, spec: Any) -> ControllerSpec:
+    spec = _table(source, "controller", spec, _CONTROLLER)
+    kind = spec.get("type", "imp")
+    if kind not in CONTROLLER_TYPES:
+        raise _err(source, "controller.type", f"must be one of {list(CONTROLLER_TYPES)}, got {kind!r}")
+    comp = spec.get("compensation", "unbalance")
+    if comp not in COMPENSATIONS:
+        raise _err(source, "controller.compensation", f"must be one of {list(COMPENSATIONS)}, got {comp!r}")
+    shared = _joint_design(source, "controller", {k: v for k, v in spec.items() if k in _JOINT_KEYS},
+                           JointDesign())
+    joints = {}
+    for j in ("theta", "psi"):
+        sub = _table(source, f"controller.{j}", spec.get(j, {}), _JOINT_KEYS)
+        joints[j] = _joint_design(source, f"controller.{j}", sub, shared)
+    psi_star = _number(source, "controller.psi_star", spec.get("psi_star", 0.0))
+    return ControllerSpec(type=kind, compensation=comp, psi_star=psi_star, **joints)
+
+
+def from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Scenario:
+    """Validate a scenario table (a parsed TOML document)."""
+    data = _table(source, "", data, _TOP)
+    name = data.get("name", Path(source).stem if source != "<dict>" else "scenario")
+    if not isinstance(name, str) or not name:
+        raise _err(source, "name", f"must be a non-empty string, got {name!r}")
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        raise _err(source, "description", f"must be a string, got {description!r}")
+    if "duration" not in data:
+        raise _err(source, "duration", "is required (simulated time in s)")
+    duration = _positive(source, "duration", data["duration"])
+
+    model = dict(_table(source, "model", data.get("model", {}), set(PARAMETERS)))
+    try:
+        model = {k: PARAMETERS[k].check(k, v) for k, v in model.items()}
+    except ModelError as e:
+        raise _err(source, "model", str(e)) from None
+
+    sim = _table(source, "simulation", data.get("simulation", {}), _SIMULATION)
+    control_period = _positive(source, "simulation.control_period", sim.get("control_period", 0.001))
+    log_period = _positive(source, "simulation.log_period", sim.get("log_period", 0.01))
+    init = _table(source, "simulation.initial", sim.get("initial", {}), _INITIAL)
+    initial = tuple(_number(source, f"simulation.initial.{k}", init.get(k, 0.0)) for k in _INITIAL)
+    rate_limit = _positive(source, "simulation.rate_limit", sim.get("rate_limit", 1000.0))
+
+    def _signals(key: str) -> signals.JointSignals:
+        try:
+            return signals.JointSignals.from_dict(data.get(key, {}))
+        except SignalError as e:
+            raise _err(source, key, str(e)) from None
+
+    sea_spec = data.get("sea", {"type": "still"})
+    try:
+        sea = waves.from_dict(sea_spec)
+    except SignalError as e:
+        raise _err(source, "sea", str(e)) from None
+
+    metrics = _table(source, "metrics", data.get("metrics", {}), _METRICS)
+    frac = _positive(source, "metrics.steady_fraction", metrics.get("steady_fraction", 0.2))
+    if frac >= 1:
+        raise _err(source, "metrics.steady_fraction", f"must be < 1, got {frac!r}")
+
+    return Scenario(name=name, description=description, duration=duration, model=model,
+                    control_period=control_period, log_period=log_period, initial=initial,
+                    rate_limit=rate_limit, controller=_controller(source, data.get("controller", {})),
+                    reference=_signals("reference"), disturbance=_signals("disturbance"),
+                    sea=sea, sea_spec=dict(sea_spec), steady_fraction=frac, source=source)
+
+
+def load(path: str | Path) -> Scenario:
+    """Read and validate a scenario file.
+
+    Raises:
+        ScenarioError: missing file, invalid TOML, or any invalid key or value.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ScenarioError(f"{path}: scenario file does not exist")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        raise ScenarioError(f"{path}: not valid TOML: {e}") from None
+    return from_dict(data, source=str(path))
+
+
+def shipped(name: str) -> Path:
+    """Path of a scenario shipped with rtc (``scenarios/NAME.toml``)."""
+    from importlib import resources
+
+    path = Path(str(resources.files("rtc.scenarios").joinpath(f"{name}.toml")))
+    if not path.is_file():
+        available = sorted(p.stem for p in path.parent.glob("*.toml"))
+        raise ScenarioError(f"no shipped scenario {name!r}; available: {', '.join(available)}")
+    return path

@@ -1,0 +1,349 @@
+r"""Per-sample servo controllers for the 2-DOF arm (design math lives in :mod:`rtc.synthesis`).
+
+Conventions: ``q = [theta, psi]`` [rad], ``qd`` [rad/s], torques [N m],
+error ``e = r - q``, sample period ``dt`` [s] (default 1 ms).
+
+* :class:`DiscreteLinearController` — the linear part for both joints at once,
+  a block-diagonal discrete state space with the exact semantics
+
+  .. math::  u_k = C x_k + D e_k,\qquad x_{k+1} = A x_k + B e_k,
+
+  ``A`` (n, n), ``B`` (n, 2), ``C`` (2, n), ``D`` (2, 2).
+* :class:`ServoController` — the linear part ``v`` composed with a nonlinear
+  compensation (Fig. 3 of Güler & Özgüler):
+
+  - ``"unbalance"``: ``tau = v + [0, G2(psi)]``, ``G2 = -kappa cos(psi + phi)``;
+  - ``"computed_torque"``: ``tau = M(q) v + N(q, qd) + G(q) + b qd`` (the
+    linear design plant is then ``1/s^2``; optional feed-forward ``v += rdd``);
+  - ``None``: ``tau = v``.
+
+  An optional velocity gain adds ``Kd (rd - qd)`` to ``v`` (``rd = 0`` when
+  not given: PID with velocity feedback).
+* Factories :func:`imp_servo` (internal-model controller per joint) and
+  :func:`pid_servo`.
+
+``update`` allocates no arrays: it writes into preallocated buffers and returns
+the same buffer object on every call (copy it if you keep it).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import control
+import numpy as np
+import numpy.typing as npt
+
+from rtc import synthesis as syn
+from rtc.dynamics import ArmConstants, joint_inertias
+from rtc.errors import SynthesisError
+from rtc.validation import finite_array, finite_float
+
+__all__ = [
+    "COMPENSATIONS",
+    "DiscreteLinearController",
+    "PerJoint",
+    "ServoController",
+    "imp_servo",
+    "pid_servo",
+]
+
+COMPENSATIONS = ("unbalance", "computed_torque", None)
+
+
+class PerJoint(NamedTuple):
+    """A design option that differs between the joints: ``PerJoint(theta_value, psi_value)``."""
+
+    theta: object
+    psi: object
+
+
+def _pair(value: object) -> tuple[object, object]:
+    return (value.theta, value.psi) if isinstance(value, PerJoint) else (value, value)
+
+
+class DiscreteLinearController:
+    """Discrete linear controller for both joints: ``u_k = C x_k + D e_k``, ``x_{k+1} = A x_k + B e_k``.
+
+    Args:
+        A: (n, n) state matrix.
+        B: (n, 2) input matrix (input: the error ``e`` [rad]).
+        C: (2, n) output matrix (output: ``v`` [N m], or [rad/s^2] with
+            computed torque).
+        D: (2, 2) feed-through.
+        dt: sample period [s].
+        blocks: per joint, the state slice it owns (informational).
+
+    ``A, B, C, D`` are read-only views of one stacked matrix
+    ``[[C, D], [A, B]]`` that :meth:`update` applies with a single ``np.dot``.
+    """
+
+    def __init__(self, A: npt.ArrayLike, B: npt.ArrayLike, C: npt.ArrayLike, D: npt.ArrayLike, *,
+                 dt: float, blocks: tuple[slice, slice] | None = None) -> None:
+        A = finite_array("A", A, error=SynthesisError)
+        n = A.shape[0] if A.ndim == 2 else -1
+        if A.shape != (n, n):
+            raise SynthesisError(f"A must be square (n, n), got shape {A.shape}")
+        B = finite_array("B", B, shape=(n, 2), error=SynthesisError)
+        C = finite_array("C", C, shape=(2, n), error=SynthesisError)
+        D = finite_array("D", D, shape=(2, 2), error=SynthesisError)
+        self.dt = finite_float("dt", dt, error=SynthesisError, positive=True)
+        self.n_states = n
+        self.blocks = blocks
+        M = np.zeros((n + 2, n + 2))
+        M[:2, :n], M[:2, n:], M[2:, :n], M[2:, n:] = C, D, A, B
+        self._M = M
+        self.A, self.B, self.C, self.D = M[2:, :n], M[2:, n:], M[:2, :n], M[:2, n:]
+        for view in (self.A, self.B, self.C, self.D):
+            view.flags.writeable = False
+        self._z = np.zeros(n + 2)  # [x_k; e_k]
+        self._y = np.zeros(n + 2)  # [u_k; x_{k+1}]
+        self._u = self._y[:2]
+        self._x = self._z[:n]
+
+    @classmethod
+    def from_siso(cls, theta: syn.SisoRealization, psi: syn.SisoRealization) -> DiscreteLinearController:
+        """Block-diagonal combination of two discrete SISO realisations (same ``dt``)."""
+        for name, r in (("theta", theta), ("psi", psi)):
+            if not isinstance(r, syn.SisoRealization) or not r.dt:
+                raise SynthesisError(f"{name} must be a discrete SisoRealization, got {r!r}")
+        if theta.dt != psi.dt:
+            raise SynthesisError(f"theta and psi controllers have different dt: {theta.dt} vs {psi.dt}")
+        n1, n2 = theta.n_states, psi.n_states
+        A = np.zeros((n1 + n2, n1 + n2))
+        A[:n1, :n1], A[n1:, n1:] = theta.A, psi.A
+        B = np.zeros((n1 + n2, 2))
+        B[:n1, 0], B[n1:, 1] = theta.B, psi.B
+        C = np.zeros((2, n1 + n2))
+        C[0, :n1], C[1, n1:] = theta.C, psi.C
+        return cls(A, B, C, np.diag([theta.D, psi.D]), dt=theta.dt,
+                   blocks=(slice(0, n1), slice(n1, n1 + n2)))
+
+    @classmethod
+    def from_tf(cls, theta: control.TransferFunction, psi: control.TransferFunction, *,
+                dt: float = 1e-3) -> DiscreteLinearController:
+        """ZOH discretisation (exact internal model) of two continuous SISO controllers."""
+        return cls.from_siso(syn.discretize(theta, dt), syn.discretize(psi, dt))
+
+    @property
+    def state(self) -> np.ndarray:
+        """Copy of the state ``x_k``, shape (n,)."""
+        return self._x.copy()
+
+    def reset(self, x0: npt.ArrayLike | None = None) -> None:
+        """Set the state to ``x0`` (default zero)."""
+        self._z[:] = 0.0
+        if x0 is not None:
+            self._x[:] = finite_array("x0", x0, shape=(self.n_states,), error=SynthesisError)
+
+    def update(self, e: npt.ArrayLike) -> np.ndarray:
+        """One sample: return ``u_k = C x_k + D e_k`` (shape (2,)) and advance the state.
+
+        The returned array is an internal buffer, overwritten by the next call.
+        """
+        z = self._z
+        z[self.n_states:] = e
+        np.dot(self._M, z, out=self._y)
+        self._x[:] = self._y[2:]
+        return self._u
+
+
+class ServoController:
+    """Linear core plus nonlinear compensation; one :meth:`update` per sample.
+
+    Args:
+        linear: the :class:`DiscreteLinearController` producing ``v``.
+        constants: arm constants (required unless ``compensation is None``).
+        compensation: ``"unbalance"``, ``"computed_torque"`` or ``None``.
+        velocity_gain: ``(Kd1, Kd2)`` [N m s/rad]: adds ``Kd (rd - qd)`` to ``v``.
+        feedforward: with computed torque, add the reference acceleration
+            ``rdd`` to ``v`` (when given to :meth:`update`).
+        reports: per-joint :func:`rtc.synthesis.discrete_loop_report` dicts.
+    """
+
+    def __init__(self, linear: DiscreteLinearController, constants: ArmConstants | None = None, *,
+                 compensation: str | None = "unbalance", velocity_gain: npt.ArrayLike = (0.0, 0.0),
+                 feedforward: bool = False, reports: tuple[dict, ...] = ()) -> None:
+        if not isinstance(linear, DiscreteLinearController):
+            raise SynthesisError(f"linear must be a DiscreteLinearController, got {type(linear).__name__}")
+        if compensation not in COMPENSATIONS:
+            raise SynthesisError(f"compensation must be one of {COMPENSATIONS}, got {compensation!r}")
+        if compensation is not None and not isinstance(constants, ArmConstants):
+            raise SynthesisError(f"compensation={compensation!r} needs ArmConstants, got {constants!r}")
+        if feedforward and compensation != "computed_torque":
+            raise SynthesisError("feedforward=True needs compensation='computed_torque'")
+        self.linear = linear
+        self.constants = constants
+        self.compensation = compensation
+        self.feedforward = bool(feedforward)
+        self.reports = tuple(reports)
+        kv = finite_array("velocity_gain", velocity_gain, shape=(2,), error=SynthesisError)
+        self.velocity_gain = kv
+        self._kv0, self._kv1 = float(kv[0]), float(kv[1])
+        self._has_kv = bool(kv.any())
+        self._mode = {None: 0, "unbalance": 1, "computed_torque": 2}[compensation]
+        c = constants
+        if c is not None:
+            self._zeta, self._gamma, self._p, self._eta = c.zeta, c.gamma, c.p, c.eta
+            self._kappa, self._phi = c.kappa, c.phi
+            self._b0, self._b1 = (float(b) for b in c.damping)
+        self._e = np.zeros(2)
+        self._tau = np.zeros(2)
+
+    @property
+    def dt(self) -> float:
+        """Sample period [s]."""
+        return self.linear.dt
+
+    def reset(self) -> None:
+        """Zero the linear controller's state."""
+        self.linear.reset()
+
+    def update(self, t: float, q: npt.ArrayLike, qd: npt.ArrayLike, r: npt.ArrayLike,
+               rd: npt.ArrayLike | None = None, rdd: npt.ArrayLike | None = None) -> np.ndarray:
+        """Joint torques ``tau`` [N m], shape (2,), for the sample at time ``t`` [s].
+
+        Args:
+            t: sample time [s] (unused by these time-invariant laws).
+            q: joint angles (2,) [rad].  qd: joint rates (2,) [rad/s].
+            r: reference angles (2,) [rad].
+            rd: reference rates (2,) [rad/s] for the velocity term (default 0).
+            rdd: reference accelerations (2,) [rad/s^2] for the feed-forward.
+
+        Returns:
+            An internal buffer, overwritten by the next call.
+        """
+        e = self._e
+        e[0] = r[0] - q[0]
+        e[1] = r[1] - q[1]
+        u = self.linear.update(e)
+        v0 = float(u[0])
+        v1 = float(u[1])
+        if self._has_kv:
+            if rd is None:
+                v0 -= self._kv0 * qd[0]
+                v1 -= self._kv1 * qd[1]
+            else:
+                v0 += self._kv0 * (rd[0] - qd[0])
+                v1 += self._kv1 * (rd[1] - qd[1])
+        tau = self._tau
+        mode = self._mode
+        if mode == 1:
+            tau[0] = v0
+            tau[1] = v1 - self._kappa * math.cos(q[1] + self._phi)
+        elif mode == 2:
+            if self.feedforward and rdd is not None:
+                v0 += rdd[0]
+                v1 += rdd[1]
+            psi = q[1]
+            thd = qd[0]
+            psd = qd[1]
+            c = math.cos(psi)
+            s2 = math.sin(2.0 * psi)
+            c2 = math.cos(2.0 * psi)
+            m11 = self._zeta + self._gamma * c * c - self._p * s2
+            h = self._gamma * s2 + 2.0 * self._p * c2
+            tau[0] = m11 * v0 - thd * psd * h + self._b0 * thd
+            tau[1] = (self._eta * v1 + 0.5 * thd * thd * h - self._kappa * math.cos(psi + self._phi)
+                      + self._b1 * psd)
+        else:
+            tau[0] = v0
+            tau[1] = v1
+        return tau
+
+
+# --------------------------------------------------------------------------- factories
+
+
+def _design_inertias(constants: ArmConstants, psi_star: float, compensation: str | None) -> tuple[float, float]:
+    """Inertias of the linear design plants: ``1`` with computed torque, else ``J1, J2`` at ``psi_star``."""
+    if not isinstance(constants, ArmConstants):
+        raise SynthesisError(f"constants must be ArmConstants, got {type(constants).__name__}")
+    if compensation not in COMPENSATIONS:
+        raise SynthesisError(f"compensation must be one of {COMPENSATIONS}, got {compensation!r}")
+    psi_star = finite_float("psi_star", psi_star, error=SynthesisError)
+    return (1.0, 1.0) if compensation == "computed_torque" else joint_inertias(constants, psi_star)
+
+
+def imp_servo(constants: ArmConstants, *, w0: object = None, dt: float = 1e-3, poles: object = -1.0,
+              reference: object = None, disturbance: object = None, psi_star: float = 0.0,
+              compensation: str | None = "unbalance", method: str = "direct",
+              feedforward: bool = False, rtol: float = syn.DEFAULT_POLE_RTOL) -> ServoController:
+    """Internal-model servo per joint for ``P_i = 1/(J_i s^2)`` (Sec. III-C).
+
+    Args:
+        constants: arm constants; ``J1, J2 = joint_inertias(constants, psi_star)``
+            (``J = 1`` for computed torque).
+        w0: sea frequency [rad/s]: shorthand for the paper's generators
+            ``reference = disturbance = s^2 (s^2 + w0^2)`` (``["ramp", ("sine", w0)]``)
+            where those are not given.
+        dt: control period [s].
+        poles: closed-loop poles [1/s] (default: all at -1, as in the paper).
+        reference, disturbance: generator specs (:func:`rtc.synthesis.generator_modes`).
+        psi_star: linearisation angle for J1 [rad].
+        compensation: see :class:`ServoController`.
+        method: ``"direct"`` (Diophantine for the ZOH-sampled plant: poles
+            exactly ``e^{s_i dt}``) or ``"zoh"`` (the continuous closed form,
+            ZOH-emulated; the 7-fold pole then splits noticeably and a
+            :class:`~rtc.synthesis.DiscretizationWarning` is raised).
+        feedforward: add ``rdd`` (computed torque only).
+        rtol: pole-deviation tolerance of the warning.
+
+    Each of ``w0``, ``poles``, ``reference``, ``disturbance`` may be a
+    :class:`PerJoint`.
+    """
+    if method not in ("direct", "zoh"):
+        raise SynthesisError(f"method must be 'direct' or 'zoh', got {method!r}")
+    inertias = _design_inertias(constants, psi_star, compensation)
+    reals, reports = [], []
+    for i, (J, w, pol, ref, dist) in enumerate(zip(inertias, _pair(w0), _pair(poles), _pair(reference),
+                                                   _pair(disturbance))):
+        if w is not None:
+            paper = ["ramp", ("sine", w)]
+            ref = paper if ref is None else ref
+            dist = paper if dist is None else dist
+        if ref is None and dist is None:
+            raise SynthesisError(f"joint {i}: give w0 or a reference/disturbance generator")
+        plant = control.tf([1.0], [J, 0.0, 0.0])
+        if method == "direct":
+            real = syn.discrete_internal_model_design(plant, dt=dt, reference=ref, disturbance=dist,
+                                                      poles=pol).controller
+        else:
+            real = syn.discretize(syn.internal_model_design(plant, reference=ref, disturbance=dist,
+                                                            poles=pol), dt)
+        reals.append(real)
+        reports.append(syn.discrete_loop_report(plant, real, rtol=rtol, stacklevel=3))
+    linear = DiscreteLinearController.from_siso(*reals)
+    return ServoController(linear, constants, compensation=compensation, feedforward=feedforward,
+                           reports=tuple(reports))
+
+
+def pid_servo(constants: ArmConstants, *, dt: float = 1e-3, poles: object = None,
+              gains: object = None, filter_tc: object = None, psi_star: float = 0.0,
+              compensation: str | None = "unbalance", feedforward: bool = False,
+              rtol: float = syn.DEFAULT_POLE_RTOL) -> ServoController:
+    """PID servo per joint for ``1/(J_i s^2)`` (:func:`rtc.synthesis.pid_controller`).
+
+    An ideal PID (3 poles, or gains without ``filter_tc``) is implemented as
+    ``v = Kp e + Ki int(e) + Kd (rd - qd)`` (velocity feedback when ``rd`` is
+    not given); a filtered one (4 poles, or ``filter_tc``) as the ZOH of
+    ``Kp + Ki/s + Kd s/(tf s + 1)``.  ``poles``, ``gains``, ``filter_tc`` may be
+    :class:`PerJoint` (the joints may differ in kind).
+    """
+    dt = finite_float("dt", dt, error=SynthesisError, positive=True)
+    inertias = _design_inertias(constants, psi_star, compensation)
+    reals, kv, reports = [], [], []
+    for J, pol, g, tf in zip(inertias, _pair(poles), _pair(gains), _pair(filter_tc)):
+        pid = syn.pid_controller(J, poles=pol, gains=g, filter_tc=tf)
+        ideal = pid.tf is None
+        real = syn.discretize(pid.pi_controller if ideal else pid, dt)
+        k = pid.kd if ideal else 0.0
+        reals.append(real)
+        kv.append(k)
+        design = np.exp(pid.closed_loop_poles() * dt)
+        reports.append(syn.discrete_loop_report(pid.plant, real, design_poles=design, velocity_gain=k,
+                                                rtol=rtol, stacklevel=3))
+    linear = DiscreteLinearController.from_siso(*reals)
+    return ServoController(linear, constants, compensation=compensation, velocity_gain=kv,
+                           feedforward=feedforward, reports=tuple(reports))

@@ -23,7 +23,12 @@
 -->
 <mujoco model="rtc_arm_on_vessel">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.001" integrator="RK4" gravity="0 0 -9.81"/>
+  <!-- The model has no contacts, joint limits or equality constraints, so the constraint
+       pipeline is switched off (it would cost ~20 % of each step for nothing). Re-enable it
+       if you add any. -->
+  <option timestep="0.001" integrator="RK4" gravity="0 0 -9.81">
+    <flag constraint="disable"/>
+  </option>
 
   <visual>
     <global offwidth="1920" offheight="1080"/>

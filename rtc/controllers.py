@@ -12,7 +12,10 @@ error ``e = r - q``, sample period ``dt`` [s] (default 1 ms).
 * :class:`ServoController` — the linear part ``v`` composed with a nonlinear
   compensation (Fig. 3 of Güler & Özgüler):
 
-  - ``"unbalance"``: ``tau = v + [0, G2(psi)]``, ``G2 = -kappa cos(psi + phi)``;
+  - ``"unbalance"``: ``tau = v + [0, G2(psi + psi_dot dt/2)]``, ``G2 = -kappa cos(psi + phi)``,
+    evaluated at the angle predicted for the middle of the hold interval (a plain
+    sample of G2 held for dt leaves an error of about kappa psi_dot dt/2 that the
+    internal model cannot remove: 2.6e-4 rad on a 0.5 rad shoulder sine, measured);
   - ``"computed_torque"``: ``tau = M(q) v + N(q, qd) + G(q) + b qd`` (the
     linear design plant is then ``1/s^2``; optional feed-forward ``v += rdd``);
   - ``None``: ``tau = v``.
@@ -188,6 +191,7 @@ class ServoController:
             self._zeta, self._gamma, self._p, self._eta = c.zeta, c.gamma, c.p, c.eta
             self._kappa, self._phi = c.kappa, c.phi
             self._b0, self._b1 = (float(b) for b in c.damping)
+        self._half_dt = 0.5 * linear.dt
         self._e = np.zeros(2)
         self._tau = np.zeros(2)
 
@@ -231,7 +235,9 @@ class ServoController:
         mode = self._mode
         if mode == 1:
             tau[0] = v0
-            tau[1] = v1 - self._kappa * math.cos(q[1] + self._phi)
+            # G2 at the angle predicted for the middle of the hold interval: the torque is
+            # held for dt, and psi moves by qd dt meanwhile (first-order hold correction).
+            tau[1] = v1 - self._kappa * math.cos(q[1] + self._half_dt * qd[1] + self._phi)
         elif mode == 2:
             if self.feedforward and rdd is not None:
                 v0 += rdd[0]

@@ -313,6 +313,7 @@ class ClosedLoop:
         av0, av1 = int(arm.arm_dof[0]), int(arm.arm_dof[1])
         kappa = arm.constants.kappa if compensate else 0.0
         phi, every = arm.constants.phi, self.log_every
+        half_dt = 0.5 * arm.timestep  # = half the control period (fused only when they are equal)
         lim, log_dt = self.rate_limit, every * arm.timestep
         ff = np.empty((CHUNK_STEPS, 10))
         i = 1
@@ -333,7 +334,7 @@ class ClosedLoop:
                 z[ir:] = ff[k]
                 dot(s, z, out=out)
                 ctrl[:] = out[n:]
-                ctrl[1] -= kappa * cos(psi + phi)
+                ctrl[1] -= kappa * cos(psi + half_dt * z[iqd + 1] + phi)
                 step(m, d)
                 if (kk + 1) % every == 0:
                     raw.record(i, d, dist[k])

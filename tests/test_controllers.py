@@ -111,11 +111,14 @@ def linear_twin(servo: ctl.ServoController) -> ctl.DiscreteLinearController:
 def test_unbalance_compensation_against_dynamics():
     servo = ctl.imp_servo(CONST, w0=W0)
     twin = linear_twin(servo)
+    half = 0.5 * servo.dt
     for q, qd, r in random_states(20):
         tau = servo.update(0.0, q, qd, r).copy()
         v = twin.update(r - q)
-        np.testing.assert_allclose(tau, v + dyn.gravity(CONST, q), rtol=1e-14, atol=1e-14)
-        assert tau[1] - v[1] == pytest.approx(-CONST.kappa * math.cos(q[1] + CONST.phi), rel=1e-14)
+        # G2 at the angle predicted for the middle of the hold interval
+        np.testing.assert_allclose(tau, v + dyn.gravity(CONST, q + half * qd), rtol=1e-14, atol=1e-14)
+        assert tau[1] - v[1] == pytest.approx(-CONST.kappa * math.cos(q[1] + half * qd[1] + CONST.phi),
+                                              rel=1e-14)
 
 
 @pytest.mark.parametrize("feedforward", [False, True])

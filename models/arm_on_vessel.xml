@@ -24,10 +24,11 @@
 <mujoco model="rtc_arm_on_vessel">
   <compiler angle="radian" autolimits="true"/>
   <!-- The model has no contacts, joint limits or equality constraints, so the constraint
-       pipeline is switched off (it would cost ~20 % of each step for nothing). Re-enable it
-       if you add any. -->
+       pipeline is switched off (it would cost ~20 % of each step for nothing); re-enable it
+       if you add any. Auto-reset is off so that a diverging run keeps its non-finite state
+       for rtc.sim to report, instead of silently restarting from qpos0. -->
   <option timestep="0.001" integrator="RK4" gravity="0 0 -9.81">
-    <flag constraint="disable"/>
+    <flag constraint="disable" autoreset="disable"/>
   </option>
 
   <visual>

@@ -104,3 +104,80 @@ def servo_error_bound(arm: ArmModel, kp: float, reaction: float) -> float:
     """Rough steady tracking error |reaction| / (A kp) [m or rad] for a reaction force [N or N m]."""
     a = float(np.min(arm.model.dof_armature[arm.base_dof]))
     return abs(reaction) / (a * kp) if a > 0 and kp > 0 else math.inf
+
+
+def _hermite_basis(s: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Quintic Hermite basis on [0, 1] for (q0, q0', q0'', q1, q1', q1''), with t-derivatives.
+
+    Returns three (n, 6) arrays: the basis, its first and its second derivative in time,
+    for knot data whose derivatives are in time units (step ``h`` [s]).
+    """
+    s2, s3, s4, s5 = s * s, s ** 3, s ** 4, s ** 5
+    b = np.column_stack([1 - 10 * s3 + 15 * s4 - 6 * s5, (s - 6 * s3 + 8 * s4 - 3 * s5) * h,
+                         (0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5) * h * h, 10 * s3 - 15 * s4 + 6 * s5,
+                         (-4 * s3 + 7 * s4 - 3 * s5) * h, (0.5 * s3 - s4 + 0.5 * s5) * h * h])
+    d1 = np.column_stack([-30 * s2 + 60 * s3 - 30 * s4, (1 - 18 * s2 + 32 * s3 - 15 * s4) * h,
+                          (s - 4.5 * s2 + 6 * s3 - 2.5 * s4) * h * h, 30 * s2 - 60 * s3 + 30 * s4,
+                          (-12 * s2 + 28 * s3 - 15 * s4) * h, (1.5 * s2 - 4 * s3 + 2.5 * s4) * h * h]) / h
+    d2 = np.column_stack([-60 * s + 180 * s2 - 120 * s3, (-36 * s + 96 * s2 - 60 * s3) * h,
+                          (1 - 9 * s + 18 * s2 - 10 * s3) * h * h, 60 * s - 180 * s2 + 120 * s3,
+                          (-24 * s + 84 * s2 - 60 * s3) * h, (3 * s - 12 * s2 + 10 * s3) * h * h]) / (h * h)
+    return b, d1, d2
+
+
+class BaseSampler:
+    """Servo controls for consecutive physics steps, from a profile sampled on coarse knots.
+
+    Evaluating an irregular sea of a few hundred components at every step costs more
+    than the physics; the profile is smooth on the step's scale, so it is evaluated
+    (with its analytic derivatives) every ``knot_every`` steps and joined by quintic
+    Hermite interpolation, which matches value, velocity and acceleration at the
+    knots. Each chunk is checked against the exact profile at a few mid-steps: the
+    servo turns a control error du into a tracking error of about du / kp, so if
+    ``|du| / kp`` exceeds ``tol`` [m or rad] the chunk is evaluated exactly instead,
+    and a fast profile is never approximated.
+
+    Args:
+        profile: base motion (``evaluate(t) -> (q, qd, qdd)``, each (n, 4)).
+        dt: physics timestep [s].
+        kp, kd: servo gains (:func:`servo_gains`).
+        knot_every: physics steps between knots.
+        tol: accepted tracking error due to the interpolation [m or rad].
+    """
+
+    def __init__(self, profile: BaseProfile, dt: float, kp: float, kd: float, *,
+                 knot_every: int = 20, tol: float = 1e-10) -> None:
+        self.profile, self.dt, self.kp, self.kd = profile, dt, kp, kd
+        self.knot_every, self.tol = int(knot_every), tol
+        self.h = self.knot_every * dt
+        self.exact_chunks = 0
+
+    def _combined_basis(self, s: np.ndarray) -> np.ndarray:
+        """u = qdd + kp q + kd qd is linear in the interpolants: one combined basis (n, 6)."""
+        b, b1, b2 = _hermite_basis(s, self.h)
+        return b2 + self.kp * b + self.kd * b1
+
+    def controls(self, k0: int, k1: int) -> np.ndarray:
+        """u for physics steps k0 <= k < k1 (sampled at (k + 1/2) dt), shape (k1 - k0, 4)."""
+        dt, h, m = self.dt, self.h, self.knot_every
+        k = np.arange(k0, k1)
+        j = k // m                                     # knot interval of each mid-step
+        j0 = int(j[0])
+        q, qd, qdd = self.profile.evaluate(np.arange(j0, int(j[-1]) + 2) * h)
+        knots = np.concatenate([q, qd, qdd], axis=1)   # (n_knots, 12)
+        pairs = np.concatenate([knots[:-1], knots[1:]], axis=1).reshape(-1, 6, 4)  # per interval
+        if k0 % m == 0 and len(k) % m == 0:
+            # Aligned chunk: every interval has the same m mid-steps, so one product does it.
+            s = (np.arange(m) + 0.5) / m
+            bu = self._combined_basis(s)                                        # (m, 6)
+            u = (bu @ pairs.transpose(1, 0, 2).reshape(6, -1)).reshape(m, -1, 4)
+            u = u.transpose(1, 0, 2).reshape(-1, 4)
+        else:
+            s = ((k - j * m) + 0.5) / m
+            u = np.einsum("nk,nkd->nd", self._combined_basis(s), pairs[j - j0])
+        probe = np.unique(np.linspace(0, len(k) - 1, min(len(k), 7)).astype(int))
+        exact = base_controls(self.profile, k[probe] * dt, dt, self.kp, self.kd)
+        if np.max(np.abs(u[probe] - exact)) > self.tol * self.kp:
+            self.exact_chunks += 1
+            return base_controls(self.profile, k * dt, dt, self.kp, self.kd)
+        return u

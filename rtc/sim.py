@@ -26,7 +26,8 @@ import mujoco
 import numpy as np
 import numpy.typing as npt
 
-from rtc.base import base_controls, servo_gains, set_base_state
+from rtc import kernel
+from rtc.base import BaseSampler, servo_gains, set_base_state
 from rtc.errors import DivergenceError, ScenarioError
 from rtc.model import ARM_JOINTS, BASE_DOFS, ArmModel
 from rtc.validation import finite_float
@@ -162,6 +163,8 @@ class ClosedLoop:
         q0, qd0: initial arm angles [rad] and rates [rad/s].
         rate_limit: joint rate [rad/s] beyond which the run is declared divergent.
         fused: use the fused fast path when the controller allows it.
+        kernel: the fused path's inner loop: ``"numba"`` (compiled), ``"numpy"``, or
+            ``"auto"`` (numba when available).
     """
 
     def __init__(self, arm: ArmModel, controller: Controller, *,
@@ -170,7 +173,7 @@ class ClosedLoop:
                  base: Any = None, duration: float, control_period: float | None = None,
                  log_period: float = 0.01, q0: npt.ArrayLike = (0.0, 0.0),
                  qd0: npt.ArrayLike = (0.0, 0.0), rate_limit: float = DEFAULT_RATE_LIMIT,
-                 fused: bool = True) -> None:
+                 fused: bool = True, kernel: str = "auto") -> None:
         if arm.fixed_base:
             raise ScenarioError("the closed loop needs the vessel model (ArmModel(fixed_base=False))")
         self.arm, self.controller = arm, controller
@@ -187,7 +190,13 @@ class ClosedLoop:
         self.qd0 = np.asarray(qd0, dtype=float).reshape(2)
         self.rate_limit = finite_float("rate_limit", rate_limit, error=ScenarioError, positive=True)
         self.fused = fused and self.substeps == 1 and _fused_core(controller) is not None
+        if kernel not in ("auto", "numba", "numpy"):
+            raise ScenarioError(f"kernel must be 'auto', 'numba' or 'numpy', got {kernel!r}")
+        if kernel == "numba" and not _kernel_available():
+            raise ScenarioError("kernel='numba' needs numba installed (pip install numba)")
+        self.kernel = ("numba" if _kernel_available() else "numpy") if kernel == "auto" else kernel
         self.kp, self.kd = servo_gains(arm)
+        self.base_sampler = BaseSampler(self.base, dt, self.kp, self.kd)
 
     # -- tables -----------------------------------------------------------------------
     def _table(self, k0: int, k1: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -198,7 +207,7 @@ class ClosedLoop:
         r, rd, rdd = self.references.evaluate(tc)
         ts = np.arange(k0 * self.substeps, k1 * self.substeps) * dt
         dist, _, _ = self.disturbances.evaluate(ts + 0.5 * dt)
-        ubase = base_controls(self.base, ts, dt, self.kp, self.kd)
+        ubase = self.base_sampler.controls(k0 * self.substeps, k1 * self.substeps)
         return np.column_stack([r, rd, rdd]), dist, ubase, tc
 
     # -- run --------------------------------------------------------------------------
@@ -215,7 +224,7 @@ class ClosedLoop:
         mujoco.mj_forward(m, d)
         self.controller.reset()
         n_log = self.n_control // self.log_every + 1
-        raw = _RawLog(n_log, m)
+        raw = _RawLog(n_log, m, self.log_every * self.substeps * arm.timestep)
         raw.record(0, d, np.zeros(2))
         loop = self._run_fused if self.fused else self._run_generic
         try:
@@ -236,30 +245,28 @@ class ClosedLoop:
             base_ref=self.base.evaluate(t)[0],
             meta={"timestep": arm.timestep, "control_period": self.substeps * arm.timestep,
                   "log_period": self.log_every * self.substeps * arm.timestep,
-                  "duration": self.duration, "fused": self.fused, "parameters": arm.parameters()})
+                  "duration": self.duration, "fused": self.fused,
+                  "kernel": self.kernel if self.fused else "python", "parameters": arm.parameters()})
 
     def _check(self, d, raw: _RawLog, i: int) -> None:
-        """Raise _Diverged naming the time and joint if row i shows a bad state."""
+        """Raise _Diverged naming the time and joint if row i (or MuJoCo) shows a bad state."""
         arm = self.arm
-        t_expected = raw.t[i - 1] + self.log_every * self.substeps * arm.timestep if i else 0.0
         q, qd = raw.qpos[i, arm.arm_qpos], raw.qvel[i, arm.arm_dof]
         bad = ~np.isfinite(qd) | ~np.isfinite(q) | (np.abs(qd) > self.rate_limit)
         warnings = [w.name for w in (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL,
                                      mujoco.mjtWarning.mjWARN_BADQPOS) if d.warning[w].number]
-        if not bad.any() and not warnings and (i == 0 or abs(raw.t[i] - t_expected) < 1e-6):
+        if not bad.any() and not warnings:
             return
         if bad.any():
             j = int(np.argmax(bad))
-            what = (f"rate {qd[j]:.3g} rad/s beyond rate_limit={self.rate_limit:g}"
+            what = (f"rate {qd[j]:.3g} rad/s beyond rate_limit={self.rate_limit:g} rad/s"
                     if np.isfinite(qd[j]) and np.isfinite(q[j]) else "a non-finite state")
-            rows = i + 1
         else:
-            # MuJoCo reset the data after a bad acceleration: the last good row is i - 1.
-            j = int(np.argmax(np.abs(raw.qvel[i - 1, arm.arm_dof]))) if i else 0
-            what = "a bad acceleration (MuJoCo " + (", ".join(warnings) or "reset the state") + ")"
-            rows = i
-        raise _Diverged(f"simulation diverged at t={t_expected:.4f} s: joint {ARM_JOINTS[j]!r} has {what}",
-                        time=float(t_expected), joint=ARM_JOINTS[j], rows=rows)
+            j = int(np.argmax(np.abs(qd)))
+            what = "a bad acceleration (MuJoCo " + ", ".join(warnings) + ")"
+        t = float(raw.t[i])
+        raise _Diverged(f"simulation diverged at t={t:.4f} s: joint {ARM_JOINTS[j]!r} has {what}",
+                        time=t, joint=ARM_JOINTS[j], rows=i + 1)
 
     def _run_generic(self, d, raw: _RawLog, progress) -> int:
         arm, m, ctrl = self.arm, self.arm.model, d.ctrl
@@ -267,7 +274,7 @@ class ClosedLoop:
         qpos, qvel, step = d.qpos, d.qvel, mujoco.mj_step
         aq, av = arm.arm_qpos, arm.arm_dof
         sub, every, update = self.substeps, self.log_every, self.controller.update
-        lim, log_dt = self.rate_limit, self.log_every * sub * arm.timestep
+        lim = self.rate_limit
         av0, av1 = int(av[0]), int(av[1])
         i = 1
         for k0 in range(0, self.n_control, CHUNK_STEPS):
@@ -282,8 +289,7 @@ class ClosedLoop:
                     step(m, d)
                 if (k0 + k + 1) % every == 0:
                     raw.record(i, d, dist[j])
-                    if not (-lim < qvel[av0] < lim and -lim < qvel[av1] < lim) \
-                            or abs(d.time - raw.t[i - 1] - log_dt) > 1e-6:
+                    if not (-lim < qvel[av0] < lim and -lim < qvel[av1] < lim):
                         self._check(d, raw, i)
                     i += 1
             self._check(d, raw, i - 1)
@@ -316,6 +322,7 @@ class ClosedLoop:
         half_dt = 0.5 * arm.timestep  # = half the control period (fused only when they are equal)
         lim, log_dt = self.rate_limit, every * arm.timestep
         ff = np.empty((CHUNK_STEPS, 10))
+        compiled = kernel.compiled_chunk() if self.kernel == "numba" else None
         i = 1
         for k0 in range(0, self.n_control, CHUNK_STEPS):
             k1 = min(k0 + CHUNK_STEPS, self.n_control)
@@ -324,6 +331,15 @@ class ClosedLoop:
             ff[:nk, 0:4] = refs[:, 0:4]
             np.negative(dist, out=ff[:nk, 4:6])
             ff[:nk, 6:10] = ubase
+            if compiled is not None:
+                z = bufs[0]
+                i, status = compiled(m._address, d._address, s, z, ff, dist, qpos, qvel, ctrl, n, iq,
+                                     aq0, aq1, av0, av1, kappa, phi, half_dt, every, k0, nk, lim,
+                                     raw.qpos, raw.qvel, raw.ctrl, raw.dist, i)
+                self._check(d, raw, i - 1)  # status 1 stopped at a bad row: this raises
+                if progress is not None:
+                    progress(float(d.time))
+                continue
             for k in range(nk):
                 kk = k0 + k
                 z, out = bufs[kk & 1], outs[kk & 1]
@@ -338,15 +354,19 @@ class ClosedLoop:
                 step(m, d)
                 if (kk + 1) % every == 0:
                     raw.record(i, d, dist[k])
-                    if not (-lim < qvel[av0] < lim and -lim < qvel[av1] < lim) \
-                            or abs(d.time - raw.t[i - 1] - log_dt) > 1e-6:
+                    if not (-lim < qvel[av0] < lim and -lim < qvel[av1] < lim):
                         self._check(d, raw, i)
                     i += 1
             self._check(d, raw, i - 1)
             if progress is not None:
                 progress(float(d.time))
-        self.controller.linear.reset(bufs[self.n_control & 1][:n])
+        final = bufs[0] if compiled is not None else bufs[self.n_control & 1]
+        self.controller.linear.reset(final[:n])
         return i
+
+
+def _kernel_available() -> bool:
+    return kernel.available()
 
 
 class _Diverged(Exception):
@@ -356,17 +376,16 @@ class _Diverged(Exception):
 
 
 class _RawLog:
-    """Preallocated raw rows: time, full qpos, qvel, ctrl and the applied disturbance."""
+    """Preallocated raw rows: full qpos, qvel, ctrl and the applied disturbance; row i at i * log_dt."""
 
-    def __init__(self, n: int, m: mujoco.MjModel):
-        self.t = np.full(n, np.nan)
+    def __init__(self, n: int, m: mujoco.MjModel, log_dt: float):
+        self.t = np.arange(n) * log_dt
         self.qpos = np.full((n, m.nq), np.nan)
         self.qvel = np.full((n, m.nv), np.nan)
         self.ctrl = np.full((n, m.nu), np.nan)
         self.dist = np.zeros((n, 2))
 
     def record(self, i: int, d, dist) -> None:
-        self.t[i] = d.time
         self.qpos[i] = d.qpos
         self.qvel[i] = d.qvel
         self.ctrl[i] = d.ctrl

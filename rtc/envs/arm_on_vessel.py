@@ -1,0 +1,533 @@
+"""A Gymnasium environment of the arm on its vessel, for plugging in your own controller.
+
+The environment only assembles the pieces kept apart elsewhere: the MuJoCo model
+(:mod:`rtc.model`), the base servos that drive the vessel along the sea's motion
+(:mod:`rtc.base`), the references and Eq. 3 joint-torque disturbances
+(:mod:`rtc.signals`) and the sea (:mod:`rtc.waves`). Its step order is that of
+:class:`rtc.sim.ClosedLoop`, so a controller run through :func:`rollout` gives the
+closed loop's trajectory.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+import rtc.render as _render  # first: sets MUJOCO_GL before mujoco is imported
+import gymnasium  # noqa: I001
+import mujoco
+from gymnasium import spaces
+
+from rtc import waves
+from rtc.base import base_controls, servo_gains, set_base_state
+from rtc.dynamics import gravity
+from rtc.errors import ModelError, ScenarioError, SignalError
+from rtc.model import ArmModel
+from rtc.signals import JointSignals
+from rtc.sim import CHUNK_STEPS, DEFAULT_RATE_LIMIT, Log
+from rtc.validation import finite_array, finite_float
+
+__all__ = ["ArmOnVesselEnv", "ControllerPolicy", "Rollout", "rollout", "OBSERVATION_LAYOUT", "OBS",
+           "RESET_OPTIONS", "DEFAULT_TORQUE_LIMIT", "DEFAULT_FRAME_SKIP", "DEFAULT_RANDOMIZE_SCALE",
+           "DEFAULT_RENDER_WIDTH", "DEFAULT_RENDER_HEIGHT"]
+
+#: Motor torque bound [N m] of the action space (both joints).
+DEFAULT_TORQUE_LIMIT = 100.0
+#: Physics steps per control period (with the model's 1 ms timestep: a 1 ms period).
+DEFAULT_FRAME_SKIP = 1
+#: Half-width of the uniform initial-state perturbation of ``randomize_initial=True``
+#: [rad for angles, rad/s for rates].
+DEFAULT_RANDOMIZE_SCALE = 0.05
+#: Size [pixels] of the frames :meth:`ArmOnVesselEnv.render` returns.
+DEFAULT_RENDER_WIDTH = 640
+DEFAULT_RENDER_HEIGHT = 480
+
+#: The observation vector, in order: (name, length, meaning and units).
+OBSERVATION_LAYOUT: tuple[tuple[str, int, str], ...] = (
+    ("q", 2, "arm angles theta, psi [rad]"),
+    ("qd", 2, "arm rates theta_dot, psi_dot [rad/s]"),
+    ("r", 2, "reference angles r_theta, r_psi [rad]"),
+    ("rd", 2, "reference rates [rad/s]"),
+    ("base_q", 4, "vessel heave [m] (positive down), roll, pitch, yaw [rad]"),
+    ("base_qd", 4, "vessel heave rate [m/s], roll, pitch, yaw rates [rad/s]"),
+)
+
+
+def _slices(layout: tuple[tuple[str, int, str], ...]) -> dict[str, slice]:
+    out, i = {}, 0
+    for name, n, _ in layout:
+        out[name] = slice(i, i + n)
+        i += n
+    return out
+
+
+#: Slices of the observation vector by name, e.g. ``obs[OBS["q"]]``.
+OBS: dict[str, slice] = _slices(OBSERVATION_LAYOUT)
+_OBS_SIZE = sum(n for _, n, _ in OBSERVATION_LAYOUT)
+
+#: Keys that :meth:`ArmOnVesselEnv.reset` accepts in ``options`` (for that episode only).
+RESET_OPTIONS = ("references", "disturbances", "sea", "q0", "qd0", "randomize_initial")
+
+
+# --------------------------------------------------------------------------- option checks
+
+def _joint_signals(name: str, value: Any) -> Any:
+    if value is None:
+        return JointSignals()
+    if isinstance(value, Mapping):
+        try:
+            return JointSignals.from_dict(value)
+        except SignalError as e:
+            raise SignalError(f"{name}: {e}") from None
+    if not callable(getattr(value, "evaluate", None)):
+        raise ScenarioError(f"{name} must be an rtc.signals.JointSignals, its dict form "
+                            f"({{'theta': {{...}}, 'psi': {{...}}}}) or an object with evaluate(t), "
+                            f"got {value!r}")
+    return value
+
+
+def _needs_seed(spec: Any) -> bool:
+    return isinstance(spec, Mapping) and spec.get("type") == "irregular" and "seed" not in spec
+
+
+def _sea(value: Any) -> Any:
+    """A base profile, or an irregular-sea dict without seed (seeded from np_random at reset)."""
+    if value is None:
+        return waves.StillSea()
+    if isinstance(value, Mapping):
+        if _needs_seed(value):
+            waves.from_dict({**value, "seed": 0}, where="sea")  # validate now, seed at reset
+            return dict(value)
+        return waves.from_dict(value, where="sea")
+    if not callable(getattr(value, "evaluate", None)):
+        raise ScenarioError(f"sea must be an rtc.waves profile, its dict form (e.g. "
+                            f"{{'type': 'regular', 'roll': {{'amplitude': 0.1, 'w': 0.6}}}}) or an "
+                            f"object with evaluate(t) -> (q, qd, qdd) of shape (n, 4), got {value!r}")
+    return value
+
+
+def _pair(name: str, value: Any) -> np.ndarray:
+    return finite_array(name, value, shape=(2,), error=ScenarioError).copy()
+
+
+def _randomize(value: Any) -> float:
+    if value is None or value is False:
+        return 0.0
+    if value is True:
+        return DEFAULT_RANDOMIZE_SCALE
+    return finite_float("randomize_initial", value, error=ScenarioError, nonnegative=True)
+
+
+def _arm(model_params: Any) -> ArmModel:
+    if model_params is None:
+        return ArmModel()
+    if not isinstance(model_params, Mapping):
+        raise ScenarioError(f"model_params must be a dict of rtc.model.PARAMETERS overrides, "
+                            f"got {model_params!r}")
+    try:
+        return ArmModel(**model_params)
+    except ModelError as e:
+        raise ModelError(f"model_params: {e}") from None
+
+
+# --------------------------------------------------------------------------- signal tables
+
+class _Tables:
+    """Signals sampled a chunk ahead, exactly as :class:`rtc.sim.ClosedLoop` samples them:
+    references at the control instants, disturbances and base controls at mid-step."""
+
+    def __init__(self, references: Any, disturbances: Any, sea: Any, *, substeps: int, dt: float,
+                 kp: float, kd: float) -> None:
+        self.references, self.disturbances, self.sea = references, disturbances, sea
+        self.substeps, self.dt, self.kp, self.kd = substeps, dt, kp, kd
+        self.k0 = -1
+
+    def row(self, k: int) -> int:
+        """Index of control step ``k`` in the loaded chunk (loading it if needed)."""
+        i = k - self.k0
+        if self.k0 < 0 or not 0 <= i < CHUNK_STEPS:
+            self._load(k - k % CHUNK_STEPS)
+            i = k - self.k0
+        return i
+
+    def _load(self, k0: int) -> None:
+        sub, dt = self.substeps, self.dt
+        k1 = k0 + CHUNK_STEPS
+        tc = np.arange(k0, k1) * (sub * dt)
+        self.r, self.rd, self.rdd = self.references.evaluate(tc)
+        ts = np.arange(k0 * sub, k1 * sub) * dt
+        self.dist = self.disturbances.evaluate(ts + 0.5 * dt)[0]
+        self.ubase = base_controls(self.sea, ts, dt, self.kp, self.kd)
+        self.base_ref = self.sea.evaluate(tc)[0]
+        self.k0 = k0
+
+
+# --------------------------------------------------------------------------- the environment
+
+class ArmOnVesselEnv(gymnasium.Env):
+    r"""Joint-torque control of the 2-DOF arm with an unbalanced link 2 on a moving vessel.
+
+    The plant is the MuJoCo model of :class:`rtc.model.ArmModel` (Güler & Özgüler,
+    Eq. 1). Each :meth:`step` holds the action for ``frame_skip`` physics steps
+    (the control period ``dt = frame_skip * timestep``, 1 ms by default). In every
+    physics step the motors apply ``tau - tau_dist`` (Eq. 3: the joint-torque
+    disturbance, sampled at mid-step, is subtracted), while the vessel's base
+    servos follow the sea's motion (controls sampled at mid-step, see
+    :mod:`rtc.base`); the arm's state is never written. The environment is raw:
+    no gravity compensation is added (use ``info["gravity_torque"]``).
+
+    Action (``Box``, shape (2,), float64): motor torques ``[tau1, tau2]`` [N m] at
+    the waist ``theta`` and shoulder ``psi``, bounded by ``torque_limit``
+    (default ``DEFAULT_TORQUE_LIMIT = 100`` N m). Actions outside the box are
+    clipped to it (motor saturation); a non-finite action raises ScenarioError.
+
+    Observation (``Box``, shape (16,), float64, unbounded), the state at the start
+    of the next control period and the reference at that instant
+    (:data:`OBSERVATION_LAYOUT`, slices in :data:`OBS`):
+
+    ====== ========== =====================================================
+    index  name       meaning [unit]
+    ====== ========== =====================================================
+    0, 1   q          theta, psi [rad] (psi = 0: link 2 horizontal, + down)
+    2, 3   qd         theta_dot, psi_dot [rad/s]
+    4, 5   r          references r_theta, r_psi [rad]
+    6, 7   rd         reference rates [rad/s]
+    8-11   base_q     vessel heave [m] (positive down), roll, pitch, yaw [rad]
+    12-15  base_qd    heave rate [m/s]; roll, pitch, yaw rates [rad/s]
+    ====== ========== =====================================================
+
+    Reward: ``-(e_theta^2 + e_psi^2)`` [rad^2], with ``e = r - q`` after the step.
+
+    Termination: ``terminated`` when the state diverges: a non-finite angle or
+    rate, a rate beyond ``rate_limit`` (default ``rtc.sim.DEFAULT_RATE_LIMIT``)
+    or a MuJoCo bad-state warning; ``info["divergence"]`` then says why.
+    ``truncated`` comes from the ``max_episode_steps`` of the registration
+    (``gymnasium.make("rtc/ArmOnVessel-v0")``; see :mod:`rtc.envs`).
+
+    Info (new arrays every call): ``t`` time of the observation [s];
+    ``reference_acc`` reference accelerations (2,) [rad/s^2]; ``gravity_torque``
+    ``G(q) = [0, G2(psi)]``, ``G2 = -kappa cos(psi + phi)`` (2,) [N m], the torque
+    that holds the arm still against its unbalance: add it to the action to
+    compensate; ``gravity_torque_hold``, the same at the angle predicted for the
+    middle of the coming control period, ``psi + psi_dot dt / 2``: the held torque
+    that best cancels G2 over the period (the unbalance compensation of
+    :class:`rtc.controllers.ServoController`);
+    ``tau`` the torque applied over the last period (2,) [N m] and ``tau_dist``
+    the disturbance of its last physics step (2,) [N m] (zero after reset);
+    ``base_ref`` the prescribed vessel motion (4,) [m, rad].
+
+    Args (keyword-only; the signal and initial-state ones can be overridden per
+    episode through ``reset(options=...)``, see :data:`RESET_OPTIONS`):
+        references: reference angles [rad]: :class:`rtc.signals.JointSignals`, its
+            dict form, or any object with ``evaluate(t) -> (value, d1, d2)`` each
+            (n, 2); zero when None.
+        disturbances: Eq. 3 joint-torque disturbances [N m], same forms; zero when None.
+        sea: vessel motion: an :mod:`rtc.waves` profile or its dict form
+            (:func:`rtc.waves.from_dict`); an ``"irregular"`` dict without ``seed``
+            draws its seed from ``self.np_random`` at each reset. Still when None.
+        model_params: :data:`rtc.model.PARAMETERS` overrides (e.g. ``{"link2_mass": 20.0}``).
+        q0, qd0: initial arm angles [rad] and rates [rad/s].
+        torque_limit: action bound [N m], a number or a pair (tau1, tau2).
+        frame_skip: physics steps per control period (default ``DEFAULT_FRAME_SKIP = 1``).
+        rate_limit: joint rate [rad/s] beyond which the episode terminates.
+        render_mode: ``None`` or ``"rgb_array"``.
+        width, height: frame size [pixels] of :meth:`render` (default
+            ``DEFAULT_RENDER_WIDTH`` x ``DEFAULT_RENDER_HEIGHT`` = 640 x 480).
+        camera: model camera of :meth:`render` (``"overview"`` or ``"side"``).
+
+    Raises:
+        ScenarioError, SignalError, ModelError (all ``ValueError``): a bad option,
+        named in the message.
+
+    Plugging in a controller of :mod:`rtc.controllers` (``update(t, q, qd, r, rd,
+    rdd) -> tau``) with the unbalance compensation done through the action::
+
+        import gymnasium, rtc.envs
+        from rtc.controllers import imp_servo
+        from rtc.envs import ControllerPolicy, rollout
+
+        env = gymnasium.make("rtc/ArmOnVessel-v0", references={"psi": {"type": "step",
+                             "amplitude": 0.2}})
+        ctrl = imp_servo(env.unwrapped.arm.constants, w0=1.0, compensation=None)
+        run = rollout(env, ControllerPolicy(ctrl, gravity_compensation=True), steps=5000)
+        log = run.to_log()        # an rtc.sim.Log: rtc.render.render_video(arm, log, ...)
+
+    or by hand: ``obs, info = env.reset(seed=0)``, then per step
+    ``tau = ctrl.update(info["t"], obs[OBS["q"]], obs[OBS["qd"]], obs[OBS["r"]],
+    obs[OBS["rd"]], info["reference_acc"]) + info["gravity_torque_hold"]`` and
+    ``obs, reward, terminated, truncated, info = env.step(tau)``.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 1000.0}
+
+    def __init__(self, *, references: Any = None, disturbances: Any = None, sea: Any = None,
+                 model_params: Mapping[str, Any] | None = None, q0: npt.ArrayLike = (0.0, 0.0),
+                 qd0: npt.ArrayLike = (0.0, 0.0), torque_limit: float | npt.ArrayLike = DEFAULT_TORQUE_LIMIT,
+                 frame_skip: int = DEFAULT_FRAME_SKIP, rate_limit: float = DEFAULT_RATE_LIMIT,
+                 render_mode: str | None = None, width: int = DEFAULT_RENDER_WIDTH,
+                 height: int = DEFAULT_RENDER_HEIGHT, camera: str | int = _render.DEFAULT_CAMERA) -> None:
+        self.arm = _arm(model_params)
+        self.model, self.data = self.arm.model, self.arm.make_data()
+        if isinstance(frame_skip, bool) or not isinstance(frame_skip, (int, np.integer)) \
+                or frame_skip < 1:
+            raise ScenarioError(f"frame_skip must be an integer >= 1 (physics steps of "
+                                f"{self.arm.timestep} s per control period), got {frame_skip!r}")
+        self.frame_skip = int(frame_skip)
+        self.dt = self.frame_skip * self.arm.timestep
+        self._half_dt = 0.5 * self.dt
+        limit = finite_array("torque_limit", torque_limit, error=ScenarioError)
+        if limit.shape not in ((), (2,)) or not np.all(limit > 0):
+            raise ScenarioError(f"torque_limit must be a positive number or pair (tau1, tau2) "
+                                f"[N m], got {torque_limit!r}")
+        self.torque_limit = np.broadcast_to(limit, (2,)).copy()
+        self.rate_limit = finite_float("rate_limit", rate_limit, error=ScenarioError, positive=True)
+        self._defaults = {
+            "references": _joint_signals("references", references),
+            "disturbances": _joint_signals("disturbances", disturbances),
+            "sea": _sea(sea), "q0": _pair("q0", q0), "qd0": _pair("qd0", qd0),
+            "randomize_initial": 0.0,
+        }
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ScenarioError(f"render_mode must be None or one of "
+                                f"{self.metadata['render_modes']}, got {render_mode!r}")
+        self.render_mode = render_mode
+        self.width, self.height = _render.check_frame_size(self.model, width, height)
+        self.camera = _render.camera_id(self.model, camera)  # the GL context is made at render()
+        self.metadata = {**type(self).metadata, "render_fps": 1.0 / self.dt}
+        self.action_space = spaces.Box(-self.torque_limit, self.torque_limit, dtype=np.float64)
+        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(_OBS_SIZE,), dtype=np.float64)
+        self._kp, self._kd = servo_gains(self.arm)
+        self._renderer: _render.Renderer | None = None
+        self._k = 0
+        self._tables: _Tables | None = None
+
+    # -- episode --------------------------------------------------------------------------
+    def _episode(self, options: Mapping[str, Any] | None) -> dict[str, Any]:
+        if options is None:
+            options = {}
+        if not isinstance(options, Mapping):
+            raise ScenarioError(f"options must be a dict with keys among {list(RESET_OPTIONS)}, "
+                                f"got {options!r}")
+        unknown = [k for k in options if k not in RESET_OPTIONS]
+        if unknown:
+            hint = (" (model_params is a constructor argument: gymnasium.make(id, model_params=...))"
+                    if "model_params" in unknown else "")
+            raise ScenarioError(f"unknown reset option(s) {unknown}; valid options are "
+                                f"{list(RESET_OPTIONS)}{hint}")
+        checks: dict[str, Callable[[Any], Any]] = {
+            "references": lambda v: _joint_signals("references", v),
+            "disturbances": lambda v: _joint_signals("disturbances", v),
+            "sea": _sea, "q0": lambda v: _pair("q0", v), "qd0": lambda v: _pair("qd0", v),
+            "randomize_initial": _randomize,
+        }
+        return {**self._defaults, **{k: checks[k](v) for k, v in options.items()}}
+
+    def reset(self, *, seed: int | None = None,
+              options: Mapping[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        """Start an episode; returns ``(observation, info)``.
+
+        Args:
+            seed: seeds ``self.np_random``, the only source of randomness.
+            options: per-episode overrides, keys among :data:`RESET_OPTIONS`:
+                ``references``, ``disturbances``, ``sea``, ``q0``, ``qd0`` (as the
+                constructor's) and ``randomize_initial``: ``True`` (scale
+                ``DEFAULT_RANDOMIZE_SCALE``) or a scale s >= 0, adding U(-s, s) to
+                each of q0 [rad] and qd0 [rad/s].
+
+        Draws from ``self.np_random``, in this order: the seed of an unseeded
+        irregular sea (one integer), then the initial-state perturbation (q0 then
+        qd0, two values each), each only when asked for.
+        """
+        super().reset(seed=seed)
+        ep = self._episode(options)
+        sea = ep["sea"]
+        if isinstance(sea, Mapping):
+            sea = waves.from_dict({**sea, "seed": int(self.np_random.integers(0, 2**31 - 1))},
+                                  where="sea")
+        q0, qd0, s = ep["q0"], ep["qd0"], ep["randomize_initial"]
+        if s > 0:
+            q0 = q0 + self.np_random.uniform(-s, s, size=2)
+            qd0 = qd0 + self.np_random.uniform(-s, s, size=2)
+        self.references, self.disturbances, self.sea = ep["references"], ep["disturbances"], sea
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        set_base_state(self.arm, d, sea, 0.0)
+        self.arm.set_arm_state(d, q0, qd0)
+        mujoco.mj_forward(m, d)
+        self._k = 0
+        self._tables = _Tables(ep["references"], ep["disturbances"], sea, substeps=self.frame_skip,
+                               dt=self.arm.timestep, kp=self._kp, kd=self._kd)
+        return self._observe(np.zeros(2), np.zeros(2))
+
+    def step(self, action: npt.ArrayLike) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """Apply motor torques ``action`` [N m] for one control period."""
+        if self._tables is None:
+            raise ScenarioError("call reset() before step()")
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (2,) or not np.all(np.isfinite(a)):
+            raise ScenarioError(f"action must be two finite torques [tau1, tau2] [N m], got {action!r}")
+        tau = np.clip(a, -self.torque_limit, self.torque_limit)
+        tab, arm, m, d = self._tables, self.arm, self.model, self.data
+        i = tab.row(self._k)
+        ctrl, ia, ib, sub = d.ctrl, arm.arm_actuators, arm.base_actuators, self.frame_skip
+        for j in range(i * sub, (i + 1) * sub):
+            ctrl[ia] = tau - tab.dist[j]
+            ctrl[ib] = tab.ubase[j]
+            mujoco.mj_step(m, d)
+        dist = tab.dist[j].copy()
+        self._k += 1
+        obs, info = self._observe(tau, dist)
+        e = obs[OBS["r"]] - obs[OBS["q"]]
+        reward = -float(e @ e)
+        why = self._divergence(obs)
+        if why is not None:
+            info["divergence"] = why
+        return obs, reward, why is not None, False, info
+
+    def _observe(self, tau: np.ndarray, dist: np.ndarray) -> tuple[np.ndarray, dict[str, Any]]:
+        arm, d, tab = self.arm, self.data, self._tables
+        i = tab.row(self._k)
+        q, qd = d.qpos[arm.arm_qpos], d.qvel[arm.arm_dof]
+        obs = np.concatenate([q, qd, tab.r[i], tab.rd[i], d.qpos[arm.base_qpos], d.qvel[arm.base_dof]])
+        q_mid = (q[0], q[1] + self._half_dt * qd[1])
+        info = {"t": self._k * self.dt, "reference_acc": tab.rdd[i].copy(),
+                "gravity_torque": gravity(arm.constants, q),
+                "gravity_torque_hold": gravity(arm.constants, q_mid), "tau": tau.copy(),
+                "tau_dist": dist, "base_ref": tab.base_ref[i].copy()}
+        return obs, info
+
+    def _divergence(self, obs: np.ndarray) -> str | None:
+        q, qd = obs[OBS["q"]], obs[OBS["qd"]]
+        names = ("theta", "psi")
+        for j in range(2):
+            if not (math.isfinite(q[j]) and math.isfinite(qd[j])):
+                return f"joint {names[j]!r} has a non-finite state"
+            if abs(qd[j]) > self.rate_limit:
+                return f"joint {names[j]!r} rate {qd[j]:.3g} rad/s beyond rate_limit={self.rate_limit:g}"
+        bad = [w.name for w in (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL,
+                                mujoco.mjtWarning.mjWARN_BADQPOS) if self.data.warning[w].number]
+        return f"MuJoCo reported {', '.join(bad)} (it reset the state)" if bad else None
+
+    # -- rendering ------------------------------------------------------------------------
+    def render(self) -> np.ndarray | None:
+        """The current pose as an RGB image (height, width, 3), uint8, in ``"rgb_array"`` mode."""
+        if self.render_mode is None:
+            gymnasium.logger.warn("render() called without a render_mode; make the environment "
+                                  "with render_mode='rgb_array'")
+            return None
+        if self._renderer is None:
+            self._renderer = _render.Renderer(self.arm, width=self.width, height=self.height,
+                                              camera=self.camera)
+        arm, d = self.arm, self.data
+        return self._renderer.frame(d.qpos[arm.arm_qpos], d.qpos[arm.base_qpos])
+
+    def close(self) -> None:
+        """Free the renderer; safe to call twice."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
+# --------------------------------------------------------------------------- plugging in controllers
+
+class ControllerPolicy:
+    """An rtc controller (``update(t, q, qd, r, rd, rdd) -> tau``, ``reset()``) as a policy.
+
+    ``policy(observation, info) -> action`` calls the controller with the observed
+    state and reference at the start of the control period; with
+    ``gravity_compensation`` it adds ``info["gravity_torque_hold"]``, which is what
+    ``compensation="unbalance"`` of :class:`rtc.controllers.ServoController` adds
+    (so ``imp_servo(c, ..., compensation=None)`` with ``gravity_compensation=True``
+    runs the same loop as ``imp_servo(c, ...)`` without).
+    """
+
+    def __init__(self, controller: Any, *, gravity_compensation: bool = False) -> None:
+        if not callable(getattr(controller, "update", None)):
+            raise ScenarioError(f"controller must have update(t, q, qd, r, rd, rdd), got {controller!r}")
+        self.controller = controller
+        self.gravity_compensation = bool(gravity_compensation)
+
+    def reset(self) -> None:
+        """Reset the controller's state (called by :func:`rollout` after ``env.reset``)."""
+        reset = getattr(self.controller, "reset", None)
+        if reset is not None:
+            reset()
+
+    def __call__(self, observation: np.ndarray, info: Mapping[str, Any]) -> np.ndarray:
+        o = observation
+        tau = np.array(self.controller.update(info["t"], o[OBS["q"]], o[OBS["qd"]], o[OBS["r"]],
+                                              o[OBS["rd"]], info["reference_acc"]), dtype=np.float64)
+        if self.gravity_compensation:
+            tau += info["gravity_torque_hold"]
+        return tau
+
+
+@dataclass
+class Rollout:
+    """What :func:`rollout` recorded; row i of ``observations``/``t`` is the state after i steps.
+
+    Attributes:
+        t: observation times, shape (n + 1,) [s].
+        observations: shape (n + 1, 16) (layout: :data:`OBSERVATION_LAYOUT`).
+        actions: the policy's actions, (n, 2) [N m] (before clipping).
+        rewards: (n,) [rad^2].
+        infos: the n + 1 info dicts.
+        terminated, truncated: how the episode ended (both False: ``steps`` ran out).
+        dt: control period [s].
+    """
+
+    t: np.ndarray
+    observations: np.ndarray
+    actions: np.ndarray
+    rewards: np.ndarray
+    infos: list[dict[str, Any]] = field(repr=False)
+    terminated: bool
+    truncated: bool
+    dt: float
+
+    def to_log(self) -> Log:
+        """The run as an :class:`rtc.sim.Log` (for :mod:`rtc.metrics`, :mod:`rtc.io`, :mod:`rtc.render`)."""
+        o, infos = self.observations, self.infos
+        return Log(t=self.t.copy(), q=o[:, OBS["q"]].copy(), qd=o[:, OBS["qd"]].copy(),
+                   r=o[:, OBS["r"]].copy(), tau=np.array([i["tau"] for i in infos]),
+                   tau_dist=np.array([i["tau_dist"] for i in infos]),
+                   base=o[:, OBS["base_q"]].copy(), base_ref=np.array([i["base_ref"] for i in infos]),
+                   meta={"source": "rtc.envs.ArmOnVessel", "control_period": self.dt,
+                         "log_period": self.dt, "terminated": self.terminated,
+                         "truncated": self.truncated})
+
+
+def rollout(env: gymnasium.Env, policy: Callable[[np.ndarray, Mapping[str, Any]], npt.ArrayLike], *,
+            steps: int, seed: int | None = None, options: Mapping[str, Any] | None = None) -> Rollout:
+    """Run ``policy(observation, info) -> action`` for at most ``steps`` control periods.
+
+    Resets ``env`` (with ``seed`` and ``options``), then calls ``policy.reset()`` if
+    the policy has one, and stops early when the episode terminates or is
+    truncated. Wrap an observation-only policy ``pi`` as ``lambda obs, info: pi(obs)``.
+    """
+    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 0:
+        raise ScenarioError(f"steps must be an integer >= 0, got {steps!r}")
+    obs, info = env.reset(seed=seed, options=options)
+    reset = getattr(policy, "reset", None)
+    if reset is not None:
+        reset()
+    observations, infos, actions, rewards = [obs], [info], [], []
+    terminated = truncated = False
+    for _ in range(int(steps)):
+        action = np.array(policy(obs, info), dtype=np.float64)
+        obs, reward, terminated, truncated, info = env.step(action)
+        observations.append(obs)
+        infos.append(info)
+        actions.append(action)
+        rewards.append(reward)
+        if terminated or truncated:
+            break
+    return Rollout(t=np.array([i["t"] for i in infos]), observations=np.array(observations),
+                   actions=np.array(actions).reshape(-1, 2), rewards=np.array(rewards),
+                   infos=infos, terminated=bool(terminated), truncated=bool(truncated),
+                   dt=float(getattr(env.unwrapped, "dt", math.nan)))

@@ -67,6 +67,124 @@ def _cmd_check_model(args: argparse.Namespace) -> int:
     return EXIT_OK if report.passed else EXIT_FAILED
 
 
+def _progress_bar(total: float, desc: str):
+    """A tqdm bar over simulated seconds that only appears for runs longer than ~2 s of wall time."""
+    from tqdm import tqdm
+
+    bar = tqdm(total=round(total, 3), desc=desc, unit="sim s", delay=2.0, leave=False,
+               bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} sim s [{elapsed}<{remaining}]")
+
+    def update(t: float) -> None:
+        bar.update(round(t, 3) - bar.n)
+
+    return bar, update
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    import warnings
+
+    from rtc import metrics, plots, scenario
+    from rtc.errors import DivergenceError
+    from rtc.io import write_json, write_log
+
+    sc = scenario.load(args.scenario)
+    if args.duration is not None:
+        sc = sc.with_duration(args.duration)
+    out = _out_dir(args.out)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        loop = scenario.closed_loop(sc)
+    meta = {"scenario": sc.name, "description": sc.description, "source": sc.source,
+            "warnings": [str(w.message) for w in caught]}
+    bar, update = _progress_bar(sc.duration, sc.name)
+    try:
+        log = loop.run(progress=update)
+        status, error = EXIT_OK, None
+    except DivergenceError as exc:
+        log, status, error = exc.log, EXIT_FAILED, str(exc)
+    finally:
+        bar.close()
+    log.meta.update(meta)
+    write_log(out, log)
+    summary = metrics.summarize(log, steady_fraction=sc.steady_fraction) if len(log) > 1 else {}
+    write_json(out / "metrics.json", {**summary, "scenario": sc.name, "diverged": error})
+    if len(log) > 1:
+        plots.plot_run(log, out / "run.png", title=f"{sc.name}: {sc.description}")
+    if error:
+        print(f"rtc simulate: {error} (log up to that point written to {out})", file=sys.stderr)
+        return status
+    joints = summary["joints"]
+    print(f"{sc.name}: {sc.duration:g} s simulated; steady-state RMS error "
+          f"theta {joints['theta']['steady_state_rms']:.3e} rad, psi {joints['psi']['steady_state_rms']:.3e} rad; "
+          f"wrote {out}")
+    return EXIT_OK
+
+
+def _out_dir(path: str):
+    from pathlib import Path
+
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise CliError(f"--out {path!r} exists and is not a directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise CliError(f"--out {path!r}: cannot create the directory ({exc.strerror})") from None
+    return out
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from rtc import reproduce
+
+    out = _out_dir(args.out)
+    settings = reproduce.Settings(duration=20.0, pole=-3.0) if args.quick else reproduce.Settings()
+    steps = tqdm(desc="rtc reproduce", total=17 if not args.no_beyond else 15, unit="step", leave=False,
+                 delay=1.0)
+
+    def say(msg: str) -> None:
+        steps.set_postfix_str(msg, refresh=False)
+        steps.update(1)
+
+    try:
+        result = reproduce.reproduce(out, settings=settings, beyond=not args.no_beyond,
+                                     sea_duration=60.0 if args.quick else None,
+                                     equivalent_duration=120.0 if args.quick else 600.0, progress=say)
+    finally:
+        steps.close()
+    rows = result["table1"]
+    agree = sum(r["verdict"] == r["paper"] for r in rows)
+    print(f"rtc reproduce: wrote figures, table1.json, table1.md and summary.json to {out}")
+    print(f"Table 1: {agree} of {len(rows)} verdicts agree with the paper on the nonlinear plant "
+          f"(table1.md; the README says where and why they differ)")
+    return EXIT_OK
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from rtc import bench
+
+    if args.steps < 1000:
+        raise CliError(f"--steps must be >= 1000, got {args.steps}")
+    if args.hour < 0:
+        raise CliError(f"--memory-run must be >= 0 s, got {args.hour}")
+    result = bench.bench(steps=args.steps, repeats=args.repeats, hour=args.hour,
+                         progress=lambda msg: print(f"  {msg}", file=sys.stderr))
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        print(f"bare mj_step ({result['integrator']}, dt={result['timestep']:g} s): "
+              f"{result['raw_step_us']:.2f} us/step")
+        print(f"closed loop (IMP + unbalance compensation, sea state 5, logging): "
+              f"{result['closed_loop_step_us']:.2f} us/step; ratio {result['ratio']:.3f} (target <= 1.3)")
+        print(f"60 s scenario: rtc {result['rtc_s']:.3f} s, python-control {result['python_control_s']:.3f} s; "
+              f"{result['speedup_vs_python_control']:.1f}x (target >= 15x)")
+        if "peak_rss_mb" in result:
+            print(f"peak RSS of a {result['rss_run_duration_s']:g} s run: {result['peak_rss_mb']:.0f} MB "
+                  f"(target < 300 MB)")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     from rtc import __version__
 
@@ -81,6 +199,27 @@ def build_parser() -> argparse.ArgumentParser:
                    help="override a model parameter, e.g. link2_mass=20 or armature=0.1,0.2")
     p.add_argument("--states", type=int, default=1000, help="random states for the M and bias check")
     p.set_defaults(func=_cmd_check_model)
+
+    p = sub.add_parser("simulate", help="run one scenario file headless")
+    p.add_argument("scenario", help="scenario TOML file (see scenarios/)")
+    p.add_argument("--out", required=True, help="output directory (created if missing)")
+    p.add_argument("--duration", type=float, default=None, help="override the scenario's duration [s]")
+    p.set_defaults(func=_cmd_simulate)
+
+    p = sub.add_parser("reproduce", help="the paper's experiments end to end (Fig. 4-6, Table 1)")
+    p.add_argument("--out", required=True, help="output directory (created if missing)")
+    p.add_argument("--quick", action="store_true",
+                   help="20 s runs with poles at -3 (a fast smoke run; not the paper's settings)")
+    p.add_argument("--no-beyond", action="store_true", help="skip the irregular-sea experiments")
+    p.set_defaults(func=_cmd_reproduce)
+
+    p = sub.add_parser("bench", help="speed and memory benchmarks")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--steps", type=int, default=20000, help="physics steps per timing repeat")
+    p.add_argument("--repeats", type=int, default=5, help="timing repeats (best is kept)")
+    p.add_argument("--memory-run", dest="hour", type=float, default=3600.0,
+                   help="simulated seconds of the peak-memory run (0 skips it)")
+    p.set_defaults(func=_cmd_bench)
     return parser
 
 

@@ -19,7 +19,7 @@ A scenario names everything a closed-loop run needs::
     type = "imp"                           # "imp" (internal model) or "pid"
     compensation = "unbalance"             # "unbalance", "computed_torque" or "none"
     poles = -1.0                           # closed-loop poles [1/s]: one value (repeated) or a list
-    w0 = 1.0                               # [rad/s] sine frequency of the internal model
+    w0 = 1.0                               # [rad/s] internal-model sine, or "dominant" (the sea's)
     internal_model = ["ramp", "sine"]      # generators: "step", "ramp", "sine" (at w0), "sine:W"
     psi_star = 0.0                         # operating point for J1 = M11(psi*) [rad]
     [controller.psi]                       # per-joint overrides of poles, w0, internal_model, gains
@@ -48,7 +48,7 @@ from pathlib import Path
 from typing import Any
 
 from rtc import signals, waves
-from rtc.errors import ModelError, ScenarioError, SignalError
+from rtc.errors import ModelError, ScenarioError, SignalError, SynthesisError
 from rtc.model import PARAMETERS
 
 CONTROLLER_TYPES = ("imp", "pid")
@@ -68,14 +68,15 @@ class JointDesign:
 
     Attributes:
         poles: closed-loop poles [1/s] (a tuple; one value means "all here").
-        w0: sine frequency of the internal model [rad/s].
+        w0: sine frequency of the internal model [rad/s], or ``"dominant"``: the sea's
+            dominant roll frequency (irregular seas).
         internal_model: generator names ("step", "ramp", "sine", "sine:W").
         gains: PID gains (Kp, Ki, Kd) when given instead of poles.
         derivative_filter: PID derivative filter time constant [s].
     """
 
     poles: tuple[float, ...] = (-1.0,)
-    w0: float = 1.0
+    w0: float | str = 1.0
     internal_model: tuple[str, ...] = ("ramp", "sine")
     gains: tuple[float, float, float] | None = None
     derivative_filter: float = 0.01
@@ -159,7 +160,7 @@ def _joint_design(source: str, key: str, spec: Mapping[str, Any], base: JointDes
             raise _err(source, f"{key}.poles", f"must lie in the open left half-plane (< 0), got {bad[0]!r}")
         out["poles"] = values
     if "w0" in spec:
-        out["w0"] = _positive(source, f"{key}.w0", spec["w0"])
+        out["w0"] = "dominant" if spec["w0"] == "dominant" else _positive(source, f"{key}.w0", spec["w0"])
     if "internal_model" in spec:
         im = spec["internal_model"]
         im = [im] if isinstance(im, str) else im
@@ -238,9 +239,9 @@ def from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Scenario:
 
     sea_spec = data.get("sea", {"type": "still"})
     try:
-        sea = waves.from_dict(sea_spec)
+        sea = waves.from_dict(sea_spec, where="sea")
     except SignalError as e:
-        raise _err(source, "sea", str(e)) from None
+        raise ScenarioError(f"{source}: {e}") from None
 
     metrics = _table(source, "metrics", data.get("metrics", {}), _METRICS)
     frac = _positive(source, "metrics.steady_fraction", metrics.get("steady_fraction", 0.2))
@@ -279,3 +280,84 @@ def shipped(name: str) -> Path:
         available = sorted(p.stem for p in path.parent.glob("*.toml"))
         raise ScenarioError(f"no shipped scenario {name!r}; available: {', '.join(available)}")
     return path
+
+
+# --- assembling a run ------------------------------------------------------------------------
+
+def generators(design: JointDesign, *, dominant: float | None = None) -> list:
+    """The internal-model generators of ``design`` in rtc.synthesis form.
+
+    Args:
+        dominant: the sea's dominant frequency [rad/s], used where ``w0 = "dominant"``.
+    """
+    w0 = design.w0
+    if w0 == "dominant":
+        if dominant is None:
+            raise ScenarioError('controller.w0 = "dominant" needs an irregular [sea] '
+                                "(a still or regular sea has no dominant frequency)")
+        w0 = dominant
+    out: list = []
+    for g in design.internal_model:
+        head, _, w = g.partition(":")
+        out.append(("sine", float(w) if w else w0) if head == "sine" else head)
+    return out
+
+
+def build_controller(spec: ControllerSpec, constants, *, dt: float, dominant: float | None = None):
+    """The :class:`rtc.controllers.ServoController` a scenario asks for.
+
+    IMP: the internal model ``l`` of each joint is its ``internal_model`` generators
+    (they enter as disturbance generators; for the plant 1/(J s^2) the reference
+    generators they also cover follow from Eq. 5). PID: three poles (velocity
+    feedback on the derivative), four with ``derivative_filter`` set explicitly
+    through ``gains``... see :func:`rtc.controllers.pid_servo`.
+    """
+    from rtc import controllers
+
+    comp = None if spec.compensation == "none" else spec.compensation
+    th, ps = spec.theta, spec.psi
+    if spec.type == "imp":
+        def poles(j: JointDesign):
+            return j.poles[0] if len(j.poles) == 1 else list(j.poles)
+        return controllers.imp_servo(
+            constants, dt=dt, psi_star=spec.psi_star, compensation=comp,
+            poles=controllers.PerJoint(poles(th), poles(ps)),
+            disturbance=controllers.PerJoint(generators(th, dominant=dominant),
+                                             generators(ps, dominant=dominant)))
+
+    def pid_poles(j: JointDesign):
+        if j.gains is not None:
+            return None
+        return list(j.poles) * 3 if len(j.poles) == 1 else list(j.poles)
+    return controllers.pid_servo(
+        constants, dt=dt, psi_star=spec.psi_star, compensation=comp,
+        poles=controllers.PerJoint(pid_poles(th), pid_poles(ps)),
+        gains=controllers.PerJoint(th.gains, ps.gains))
+
+
+def closed_loop(scenario: Scenario, *, duration: float | None = None):
+    """The :class:`rtc.sim.ClosedLoop` for ``scenario`` (optionally shortened)."""
+    from rtc.model import ArmModel
+    from rtc.sim import ClosedLoop
+
+    arm = ArmModel(**scenario.model)
+    spec = scenario.controller
+    try:
+        dominant = None
+        if "dominant" in (spec.theta.w0, spec.psi.w0):
+            try:
+                dominant = float(scenario.sea.dominant_frequency("roll"))
+            except SignalError as e:
+                raise ScenarioError(f'w0 = "dominant": {e}') from None
+        controller = build_controller(spec, arm.constants, dt=scenario.control_period, dominant=dominant)
+    except (ScenarioError, SynthesisError) as e:
+        raise ScenarioError(f"{scenario.source}: controller: {e}") from None
+    x = scenario.initial
+    try:
+        return ClosedLoop(arm, controller, references=scenario.reference,
+                          disturbances=scenario.disturbance, base=scenario.sea,
+                          duration=scenario.duration if duration is None else duration,
+                          control_period=scenario.control_period, log_period=scenario.log_period,
+                          q0=(x[0], x[1]), qd0=(x[2], x[3]), rate_limit=scenario.rate_limit)
+    except ScenarioError as e:
+        raise ScenarioError(f"{scenario.source}: simulation: {e}") from None

@@ -1,0 +1,254 @@
+"""The paper's experiments end to end (Fig. 4-6, Table 1), and where the testbed goes beyond.
+
+Every experiment is a shipped scenario file (``scenarios/*.toml``) run as a
+closed loop of the MuJoCo arm on its vessel; nothing here uses the linearised
+plant except the controller design. The shared settings, stated rather than
+tuned to the result:
+
+* controllers designed for P = 1/(J s^2) with J1 = M11(psi* = 0), J2 = eta,
+  every closed-loop pole at s = -1 (the paper's choice), unbalance compensated;
+* the internal model s^2 (s^2 + w0^2) with w0 = 1 rad/s; the PID's three poles
+  at -1 too (derivative on the measured rate);
+* each Table 1 signal acts on both joints at once (and, separately, on each
+  joint alone); a run lasts 60 s and its last 20 % is the steady state; the
+  verdict is :func:`rtc.metrics.verdict`.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rtc import equivalent, metrics, plots, scenario, signals, waves
+from rtc.io import write_json, write_text
+from rtc.model import ArmModel
+from rtc.sim import Log
+
+ROLES = ("reference", "disturbance")
+SIGNALS = ("step", "ramp", "sine")
+CONTROLLERS = ("pid", "imp")
+FIGURES = ("fig4", "fig5", "fig6")
+
+#: The paper's Table 1 (Yes = True).
+PAPER_TABLE1 = {
+    ("reference", "step", "pid"): True, ("reference", "step", "imp"): True,
+    ("reference", "ramp", "pid"): True, ("reference", "ramp", "imp"): True,
+    ("reference", "sine", "pid"): False, ("reference", "sine", "imp"): True,
+    ("disturbance", "step", "pid"): True, ("disturbance", "step", "imp"): True,
+    ("disturbance", "ramp", "pid"): False, ("disturbance", "ramp", "imp"): True,
+    ("disturbance", "sine", "pid"): False, ("disturbance", "sine", "imp"): True,
+}
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Overrides applied to every shipped scenario; ``None`` keeps the file's value.
+
+    Shorter runs need faster poles to reach steady state: ``Settings(duration=20,
+    pole=-3)`` is the quick variant the tests use.
+    """
+
+    duration: float | None = None
+    pole: float | None = None
+    steady_fraction: float | None = None
+
+
+def load(name: str, s: Settings = Settings()) -> scenario.Scenario:
+    """A shipped scenario with the settings applied."""
+    sc = scenario.load(scenario.shipped(name))
+    if s.duration is not None:
+        sc = sc.with_duration(s.duration)
+    if s.pole is not None:
+        c = sc.controller
+        sc = replace(sc, controller=replace(c, theta=replace(c.theta, poles=(s.pole,)),
+                                            psi=replace(c.psi, poles=(s.pole,))))
+    if s.steady_fraction is not None:
+        sc = replace(sc, steady_fraction=s.steady_fraction)
+    return sc
+
+
+def run(sc: scenario.Scenario) -> Log:
+    """Simulate a scenario (design warnings are kept in ``log.meta['warnings']``)."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        loop = scenario.closed_loop(sc)
+    log = loop.run()
+    log.meta["warnings"] = [str(w.message) for w in caught]
+    return log
+
+
+def _steady(log: Log, sc: scenario.Scenario) -> tuple[list[float], list[float]]:
+    joints = metrics.summarize(log, steady_fraction=sc.steady_fraction)["joints"]
+    return ([joints[j]["steady_state_rms"] for j in ("theta", "psi")],
+            [joints[j]["peak_error"] for j in ("theta", "psi")])
+
+
+# --- the paper's figures --------------------------------------------------------------------
+
+def figure(name: str, s: Settings, out: Path | None) -> dict[str, Any]:
+    """Run one of the paper's figures (zero reference), plot it, return its metrics."""
+    sc = load(name, s)
+    log = run(sc)
+    if out is not None:
+        plots.plot_errors([(sc.controller.type, log)], out / f"{name}.png", title=f"{name}: {sc.description}")
+        plots.plot_run(log, out / f"{name}_detail.png", title=f"{name}: {sc.description}")
+    return {"scenario": name, "description": sc.description,
+            **metrics.summarize(log, steady_fraction=sc.steady_fraction)}
+
+
+# --- Table 1 ---------------------------------------------------------------------------------
+
+def table1(s: Settings = Settings(), *, single_joint: bool = True, controllers=CONTROLLERS,
+           on_row: Callable[[dict], None] | None = None) -> list[dict[str, Any]]:
+    """Measure Table 1 from the shipped ``table1_*`` scenarios.
+
+    The main verdict puts the signal on both joints at once (the coupling terms of
+    Eq. 1 then act). With ``single_joint`` each joint also gets the signal alone,
+    the other held at zero: the channel-by-channel question the paper's linear
+    analysis answers, plus the error the coupling leaves on the idle joint.
+    """
+    rows = []
+    for role in ROLES:
+        for sig in SIGNALS:
+            for kind in controllers:
+                sc = load(f"table1_{role}_{sig}_{kind}", s)
+                ss, peak = _steady(run(sc), sc)
+                per_joint = [metrics.verdict(a, b) for a, b in zip(ss, peak)]
+                row = {"role": role, "signal": sig, "controller": kind, "scenario": sc.name,
+                       "steady_state_rms": ss, "peak_error": peak, "joint_verdicts": per_joint,
+                       "verdict": all(per_joint), "paper": PAPER_TABLE1[(role, sig, kind)]}
+                if single_joint:
+                    row["single_joint"] = _single_joint(sc, role)
+                rows.append(row)
+                if on_row is not None:
+                    on_row(row)
+    return rows
+
+
+def _single_joint(sc: scenario.Scenario, role: str) -> dict[str, Any]:
+    both = getattr(sc, role)
+    own, idle, ok = [0.0, 0.0], [0.0, 0.0], [False, False]
+    for j, name in enumerate(("theta", "psi")):
+        alone = signals.JointSignals(**{name: getattr(both, name)})
+        single = replace(sc, **{role: alone})
+        ss, peak = _steady(run(single), single)
+        own[j], idle[1 - j] = ss[j], ss[1 - j]
+        ok[j] = metrics.verdict(ss[j], peak[j])
+    return {"steady_state_rms": own, "verdict": all(ok), "idle_joint_rms": idle}
+
+
+def table1_markdown(rows: list[dict[str, Any]]) -> str:
+    """Table 1 as Markdown, measured against the paper's claims."""
+    yes = {True: "Yes", False: "No"}
+    single = all("single_joint" in r for r in rows)
+    lines = [
+        "# Table 1, measured on the nonlinear MuJoCo plant",
+        "",
+        "Scenarios `scenarios/table1_*.toml`: references step 0.5 rad, ramp 0.1 rad/s, sine 0.5 rad at "
+        "w0 = 1 rad/s; disturbances step 2 N m, ramp 0.1 N m/s, sine 2 N m at w0 (Eq. 3); unbalance "
+        "compensated. Verdict: the steady-state RMS error (last 20 % of the run) is at most "
+        f"{metrics.DECAY_RATIO:g} x the peak error, or below {metrics.ABSOLUTE_FLOOR:g} rad.",
+        "",
+        "*Both joints*: the signal on θ and ψ at once. *One joint*: on each joint alone, the other "
+        "held at zero; *idle* is the error the coupling leaves on the joint without the signal.",
+        "",
+        "| role | signal | controller | both joints: RMS θ, ψ [rad] | both | "
+        + ("one joint: RMS θ, ψ [rad] | one | idle RMS θ, ψ [rad] | " if single else "") + "paper |",
+        "|---|---|---|---|---|" + ("---|---|---|" if single else "") + "---|",
+    ]
+    for r in rows:
+        cells = [r["role"], r["signal"], r["controller"],
+                 "{:.2e}, {:.2e}".format(*r["steady_state_rms"]), yes[r["verdict"]]]
+        if single:
+            sj = r["single_joint"]
+            cells += ["{:.2e}, {:.2e}".format(*sj["steady_state_rms"]), yes[sj["verdict"]],
+                      "{:.2e}, {:.2e}".format(*sj["idle_joint_rms"])]
+        cells.append(yes[r["paper"]])
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+# --- beyond the paper -----------------------------------------------------------------------
+
+def irregular_seas(s: Settings = Settings(), *, codes=(4, 5), duration: float | None = None,
+                   out: Path | None = None) -> list[dict[str, Any]]:
+    """Both controllers holding the arm still on the vessel in JONSWAP seas (``sea_state_*``).
+
+    The internal model sits at the sea's dominant roll frequency; no torque
+    disturbance is added: the base motion alone disturbs the arm.
+    """
+    results = []
+    for code in codes:
+        panels = []
+        for kind in CONTROLLERS:
+            sc = load(f"sea_state_{code}_{kind}", s)
+            if duration is not None:
+                sc = sc.with_duration(duration)
+            log = run(sc)
+            panels.append((kind, log))
+            results.append({"scenario": sc.name, "sea_state": code, "controller": kind,
+                            "internal_model_w0": float(sc.sea.dominant_frequency("roll")),
+                            "base_rms": np.sqrt(np.mean(log.base ** 2, axis=0)).tolist(),
+                            "max_base_tracking_error": float(np.max(np.abs(log.base - log.base_ref))),
+                            **metrics.summarize(log, steady_fraction=sc.steady_fraction)})
+        if out is not None:
+            plots.plot_errors(panels, out / f"sea_state_{code}.png",
+                              title=f"JONSWAP sea state {code}: PID and internal model at the dominant "
+                                    f"roll frequency {results[-1]['internal_model_w0']:.3f} rad/s")
+    return results
+
+
+def equivalent_disturbances(*, duration: float = 600.0, out: Path | None = None) -> dict[str, Any]:
+    """What the moving base really puts on the joints, set against Eq. 3 (see :mod:`rtc.equivalent`)."""
+    arm = ArmModel()
+    cases = {
+        "regular_beam_sea": waves.RegularWaves(roll=waves.DofSine(np.radians(10.0), 0.6),
+                                               heave=waves.DofSine(1.0, 0.6)),
+        "jonswap_sea_state_5": waves.from_dict({"type": "irregular", "spectrum": "jonswap", "sea_state": 5,
+                                                "heading_deg": 45.0, "seed": 1}),
+    }
+    result = {}
+    for name, base in cases.items():
+        w0 = float(base.dominant_frequency("roll"))
+        result[name] = equivalent.analyse(arm, base, duration=duration, w0=w0)
+        if out is not None:
+            t = np.arange(0.0, duration, 0.01)
+            tau = equivalent.equivalent_disturbance(arm, base, t)
+            w, amp_t = equivalent.amplitude_spectrum(t, tau[:, 0])
+            _, amp_p = equivalent.amplitude_spectrum(t, tau[:, 1])
+            keep = w <= 6 * w0
+            plots.plot_spectrum(w[keep], {"θ joint": amp_t[keep], "ψ joint": amp_p[keep]},
+                                out / f"equivalent_disturbance_{name}.png",
+                                title=f"equivalent joint-torque disturbance: {name}",
+                                marks={"w0": w0, "2 w0": 2 * w0})
+    return result
+
+
+def reproduce(out: str | Path, *, settings: Settings = Settings(), beyond: bool = True,
+              sea_duration: float | None = None, equivalent_duration: float = 600.0,
+              progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+    """Run everything; write figures, ``table1.json``, ``table1.md`` and ``summary.json`` to ``out``."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    say = progress or (lambda msg: None)
+    result: dict[str, Any] = {"settings": settings.__dict__, "constants": ArmModel().constants.as_dict(),
+                              "figures": {}}
+    for name in FIGURES:
+        say(name)
+        result["figures"][name] = figure(name, settings, out)
+    rows = table1(settings, on_row=lambda r: say(f"table 1: {r['role']} {r['signal']} {r['controller']}"))
+    write_json(out / "table1.json", rows)
+    write_text(out / "table1.md", table1_markdown(rows))
+    result["table1"] = rows
+    if beyond:
+        say("irregular seas")
+        result["irregular_seas"] = irregular_seas(settings, duration=sea_duration, out=out)
+        say("equivalent disturbance")
+        result["equivalent_disturbance"] = equivalent_disturbances(duration=equivalent_duration, out=out)
+    write_json(out / "summary.json", result)
+    return result

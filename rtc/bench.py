@@ -29,6 +29,7 @@ import mujoco
 import numpy as np
 
 from rtc import signals, waves
+from rtc.base import set_base_state
 from rtc.controllers import imp_servo
 from rtc.model import ArmModel
 from rtc.sim import ClosedLoop
@@ -48,8 +49,10 @@ def _sea():
 
 
 def raw_step_time(arm: ArmModel, steps: int) -> float:
-    """Seconds per bare ``mj_step`` over ``steps`` steps."""
+    """Seconds per bare ``mj_step``, from the closed loop's initial state (base on the sea)."""
     m, d = arm.model, arm.make_data()
+    set_base_state(arm, d, _sea(), 0.0)
+    mujoco.mj_forward(m, d)
     step = mujoco.mj_step
     t0 = time.perf_counter()
     for _ in range(steps):
@@ -57,16 +60,20 @@ def raw_step_time(arm: ArmModel, steps: int) -> float:
     return (time.perf_counter() - t0) / steps
 
 
-def closed_loop_step_time(arm: ArmModel, steps: int) -> float:
-    """Seconds per physics step of the full closed loop (sea state 5, IMP, logging)."""
+def closed_loop(arm: ArmModel, duration: float) -> ClosedLoop:
+    """The benchmarked loop: IMP on both joints, unbalance compensation, sea state 5, 100 Hz log."""
     sea = _sea()
-    loop = ClosedLoop(arm, _controller(arm, float(sea.dominant_frequency("roll"))), base=sea,
+    return ClosedLoop(arm, _controller(arm, float(sea.dominant_frequency("roll"))), base=sea,
                       references=signals.JointSignals(theta=signals.Sine(0.2, W0)),
-                      disturbances=signals.JointSignals(psi=signals.Step(1.0)),
-                      duration=steps * arm.timestep)
+                      disturbances=signals.JointSignals(psi=signals.Step(1.0)), duration=duration)
+
+
+def closed_loop_step_time(arm: ArmModel, steps: int) -> tuple[float, str]:
+    """(seconds per physics step of :func:`closed_loop` run, kernel used)."""
+    loop = closed_loop(arm, steps * arm.timestep)
     t0 = time.perf_counter()
     loop.run()
-    return (time.perf_counter() - t0) / steps
+    return (time.perf_counter() - t0) / steps, loop.kernel
 
 
 def python_control_route(arm: ArmModel, duration: float) -> tuple[float, float]:
@@ -125,13 +132,10 @@ def rtc_route(arm: ArmModel, duration: float) -> float:
 _HOUR_SCRIPT = """
 import resource, sys, warnings
 warnings.simplefilter("ignore")
-from rtc.bench import _controller, _sea
 from rtc.model import ArmModel
-from rtc.sim import ClosedLoop
 arm = ArmModel()
-sea = _sea()
-log = ClosedLoop(arm, _controller(arm, float(sea.dominant_frequency("roll"))), base=sea,
-                 duration=float(sys.argv[1])).run()
+from rtc.bench import closed_loop
+log = closed_loop(arm, float(sys.argv[1])).run()
 print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, len(log))
 """
 
@@ -149,17 +153,20 @@ def bench(*, steps: int = 20000, repeats: int = 5, hour: float = 3600.0,
     """Run the benchmarks; see the module docstring for the fields."""
     say = progress or (lambda msg: None)
     arm = ArmModel()
+    closed_loop(arm, 0.01).run()  # warm-up: compiles the numba kernel outside the timing
     raw, closed = math.inf, math.inf
     for i in range(repeats):
         say(f"per-step timing {i + 1}/{repeats}")
         raw = min(raw, raw_step_time(arm, steps))
-        closed = min(closed, closed_loop_step_time(arm, steps))
+        t, kernel_used = closed_loop_step_time(arm, steps)
+        closed = min(closed, t)
     say("python-control route")
     pc_wall, pc_diff = python_control_route(arm, compare_duration)
     rtc_wall = min(rtc_route(arm, compare_duration) for _ in range(3))
     result: dict[str, Any] = {
         "model": "arm_on_vessel.xml", "integrator": mujoco.mjtIntegrator(arm.model.opt.integrator).name,
         "timestep": arm.timestep, "steps": steps, "repeats": repeats,
+        "kernel": kernel_used,
         "raw_step_us": raw * 1e6, "closed_loop_step_us": closed * 1e6, "ratio": closed / raw,
         "target_ratio": 1.3,
         "compare_duration_s": compare_duration, "rtc_s": rtc_wall, "python_control_s": pc_wall,

@@ -168,7 +168,10 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         raise CliError(f"--steps must be >= 1000, got {args.steps}")
     if args.hour < 0:
         raise CliError(f"--memory-run must be >= 0 s, got {args.hour}")
+    if args.compare_duration <= 0:
+        raise CliError(f"--compare-duration must be > 0 s, got {args.compare_duration}")
     result = bench.bench(steps=args.steps, repeats=args.repeats, hour=args.hour,
+                         compare_duration=args.compare_duration,
                          progress=lambda msg: print(f"  {msg}", file=sys.stderr))
     if args.json:
         print(json.dumps(result, indent=2))
@@ -219,6 +222,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--repeats", type=int, default=5, help="timing repeats (best is kept)")
     p.add_argument("--memory-run", dest="hour", type=float, default=3600.0,
                    help="simulated seconds of the peak-memory run (0 skips it)")
+    p.add_argument("--compare-duration", type=float, default=60.0,
+                   help="simulated seconds of the rtc vs python-control comparison")
     p.set_defaults(func=_cmd_bench)
     return parser
 

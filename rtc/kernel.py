@@ -1,95 +1,81 @@
-"""A compiled inner loop for the fused closed-loop path (optional; numba).
+"""A compiled inner loop for the fused closed-loop path (``rtc/_loop.c``).
 
 The per-step work of a linear controller with unbalance compensation is a few
-dozen flops, but each numpy call from Python costs about 0.2-0.4 us, which adds
-up to a third of an RK4 ``mj_step``. With numba installed, the fused loop runs
-compiled: the controller update and ``mj_step`` itself (called through MuJoCo's
-C library with the model and data pointers the bindings expose) never return to
-the interpreter inside a chunk. Without numba the numpy loop in
-:mod:`rtc.sim` runs instead; the two agree to rounding (tested).
+dozen flops, but each numpy call from Python costs 0.2-0.4 us, which adds up to
+a third of an RK4 ``mj_step``. The compiled loop runs a whole chunk of steps,
+controller update and ``mj_step`` alike, without returning to the interpreter:
+``mj_step`` is called through the C library that the mujoco package loaded,
+with the model and data pointers its bindings expose.
+
+The library is built by ``pip install`` (a C compiler is needed; the build is
+optional). Where it is missing, :func:`available` is False and :mod:`rtc.sim`
+runs the numpy loop instead; the two agree to rounding (tested).
 """
 
 from __future__ import annotations
 
 import ctypes
 import glob
-import math
+import importlib.util
 import os
 from functools import lru_cache
 
 import mujoco
 import numpy as np
 
-try:  # numba is a declared dependency, but rtc still runs (slower) without it
-    import numba
-except ImportError:  # pragma: no cover - exercised only where numba is missing
-    numba = None
+_D = ctypes.POINTER(ctypes.c_double)
+_I, _L = ctypes.c_int, ctypes.c_long
+_STEP = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)
 
 
 @lru_cache(maxsize=1)
-def _c_mj_step():
-    """``mj_step`` from the MuJoCo C library that the Python bindings ship, or None."""
-    libs = sorted(glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "libmujoco.so*")))
-    if not libs:
+def _library():
+    """(fused-chunk C function, mj_step pointer), or None where either is unavailable."""
+    spec = importlib.util.find_spec("rtc._loop")
+    mujoco_libs = sorted(glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "libmujoco.so*")))
+    if spec is None or spec.origin is None or not mujoco_libs:
         return None
-    fn = ctypes.CDLL(libs[0]).mj_step
-    fn.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
-    fn.restype = None
-    return fn
+    try:
+        lib = ctypes.CDLL(spec.origin)
+        step = ctypes.cast(ctypes.CDLL(mujoco_libs[0]).mj_step, _STEP)
+    except OSError:
+        return None
+    fn = lib.rtc_fused_chunk
+    fn.restype = _I
+    fn.argtypes = [_STEP, ctypes.c_void_p, ctypes.c_void_p,
+                   _D, _I, _I, _D, _D, _D, _D, _D, _D, _D,
+                   _I, _I, _I, _I, _I, _I, ctypes.POINTER(_I),
+                   ctypes.c_double, ctypes.c_double, ctypes.c_double,
+                   _L, _L, _L, ctypes.c_double, _D, _D, _D, _D, _D, ctypes.POINTER(_L)]
+    return fn, step
 
 
 def available() -> bool:
-    """True when the compiled loop can run here (numba importable, MuJoCo's C library found)."""
-    return numba is not None and _c_mj_step() is not None
+    """True when the compiled loop was built and MuJoCo's C library was found."""
+    return _library() is not None
 
 
-def _chunk(mptr, dptr, s, z, ff, dist, qpos, qvel, ctrl, n, iq, aq0, aq1, av0, av1, kappa, phi,
-           half_dt, every, step0, nk, lim, log_qpos, log_qvel, log_ctrl, log_dist, log_i):
-    """Run ``nk`` control steps; returns (next log row, status: 0 ok, 1 rate or non-finite)."""
-    rows, cols = s.shape
-    out = np.empty(rows)
-    c_step = _STEP
-    for k in range(nk):
-        z[iq] = qpos[aq0]
-        z[iq + 1] = qpos[aq1]
-        z[iq + 2] = qvel[av0]
-        z[iq + 3] = qvel[av1]
-        for c in range(10):
-            z[iq + 4 + c] = ff[k, c]
-        for r in range(rows):
-            acc = 0.0
-            for c in range(cols):
-                acc += s[r, c] * z[c]
-            out[r] = acc
-        for c in range(6):
-            ctrl[c] = out[n + c]
-        ctrl[1] -= kappa * math.cos(z[iq + 1] + half_dt * z[iq + 3] + phi)
-        for c in range(n):
-            z[c] = out[c]
-        c_step(mptr, dptr)
-        if (step0 + k + 1) % every == 0:
-            log_qpos[log_i, :] = qpos
-            log_qvel[log_i, :] = qvel
-            log_ctrl[log_i, :] = ctrl
-            log_dist[log_i, 0] = dist[k, 0]
-            log_dist[log_i, 1] = dist[k, 1]
-            log_i += 1
-            if not (-lim < qvel[av0] < lim and -lim < qvel[av1] < lim):
-                return log_i, 1
-    return log_i, 0
+def _ptr(a: np.ndarray):
+    if a.dtype != np.float64 or not a.flags.c_contiguous:
+        raise ValueError("the compiled loop needs C-contiguous float64 arrays")
+    return a.ctypes.data_as(_D)
 
 
-_STEP = None
-_compiled = None
+def run_chunk(m: mujoco.MjModel, d: mujoco.MjData, s: np.ndarray, z: np.ndarray, out: np.ndarray,
+              ff: np.ndarray, dist: np.ndarray, *, n: int, iq: int, arm_qpos, arm_dof, base_qpos,
+              kappa: float, phi: float, half_dt: float, every: int, step0: int, nk: int, lim: float,
+              raw, log_i: int) -> tuple[int, int]:
+    """Run ``nk`` fused control steps; returns (next log row, status: 0 ok, 1 bad rate).
 
-
-def compiled_chunk():
-    """The numba-compiled :func:`_chunk` (compiled once per process, about a second)."""
-    global _STEP, _compiled
-    if _compiled is None:
-        if not available():
-            raise RuntimeError("the compiled loop needs numba and MuJoCo's C library")
-        _STEP = _c_mj_step()
-        # Not cached on disk: the ctypes function it calls lives at a per-process address.
-        _compiled = numba.njit(nogil=True)(_chunk)
-    return _compiled
+    ``raw`` is the :class:`rtc.sim` raw log (arrays q, qd, base, tau, dist).
+    """
+    fn, step = _library()
+    li = _L(log_i)
+    base = (_I * 4)(*(int(i) for i in base_qpos))
+    status = fn(step, m._address, d._address, _ptr(s), s.shape[0], s.shape[1], _ptr(z), _ptr(out),
+                _ptr(ff), _ptr(dist), _ptr(d.qpos), _ptr(d.qvel), _ptr(d.ctrl),
+                n, iq, int(arm_qpos[0]), int(arm_qpos[1]), int(arm_dof[0]), int(arm_dof[1]), base,
+                kappa, phi, half_dt, every, step0, nk, lim,
+                _ptr(raw.q), _ptr(raw.qd), _ptr(raw.base), _ptr(raw.tau), _ptr(raw.dist),
+                ctypes.byref(li))
+    return int(li.value), int(status)

@@ -163,8 +163,8 @@ class ClosedLoop:
         q0, qd0: initial arm angles [rad] and rates [rad/s].
         rate_limit: joint rate [rad/s] beyond which the run is declared divergent.
         fused: use the fused fast path when the controller allows it.
-        kernel: the fused path's inner loop: ``"numba"`` (compiled), ``"numpy"``, or
-            ``"auto"`` (numba when available).
+        kernel: the fused path's inner loop: ``"compiled"`` (rtc/_loop.c), ``"numpy"``,
+            or ``"auto"`` (compiled when it was built).
     """
 
     def __init__(self, arm: ArmModel, controller: Controller, *,
@@ -190,11 +190,11 @@ class ClosedLoop:
         self.qd0 = np.asarray(qd0, dtype=float).reshape(2)
         self.rate_limit = finite_float("rate_limit", rate_limit, error=ScenarioError, positive=True)
         self.fused = fused and self.substeps == 1 and _fused_core(controller) is not None
-        if kernel not in ("auto", "numba", "numpy"):
-            raise ScenarioError(f"kernel must be 'auto', 'numba' or 'numpy', got {kernel!r}")
-        if kernel == "numba" and not _kernel_available():
-            raise ScenarioError("kernel='numba' needs numba installed (pip install numba)")
-        self.kernel = ("numba" if _kernel_available() else "numpy") if kernel == "auto" else kernel
+        if kernel not in ("auto", "compiled", "numpy"):
+            raise ScenarioError(f"kernel must be 'auto', 'compiled' or 'numpy', got {kernel!r}")
+        if kernel == "compiled" and not _kernel_available():
+            raise ScenarioError("kernel='compiled' needs rtc/_loop.c built (reinstall rtc with a C compiler)")
+        self.kernel = ("compiled" if _kernel_available() else "numpy") if kernel == "auto" else kernel
         self.kp, self.kd = servo_gains(arm)
         self.base_sampler = BaseSampler(self.base, dt, self.kp, self.kd)
 
@@ -224,7 +224,7 @@ class ClosedLoop:
         mujoco.mj_forward(m, d)
         self.controller.reset()
         n_log = self.n_control // self.log_every + 1
-        raw = _RawLog(n_log, m, self.log_every * self.substeps * arm.timestep)
+        raw = _RawLog(n_log, arm, self.log_every * self.substeps * arm.timestep)
         raw.record(0, d, np.zeros(2))
         loop = self._run_fused if self.fused else self._run_generic
         try:
@@ -236,13 +236,16 @@ class ClosedLoop:
 
     def _finish(self, raw: _RawLog, n: int) -> Log:
         arm = self.arm
-        t = raw.t[:n].copy()
-        dist = raw.dist[:n].copy()
+        t = raw.t[:n]
+        r = np.empty((n, 2))
+        base_ref = np.empty((n, 4))
+        for a in range(0, n, 20000):  # bounded temporaries, whatever the run's length
+            b = min(a + 20000, n)
+            r[a:b] = self.references.evaluate(t[a:b])[0]
+            base_ref[a:b] = self.base.evaluate(t[a:b])[0]
         return Log(
-            t=t, q=raw.qpos[:n][:, arm.arm_qpos], qd=raw.qvel[:n][:, arm.arm_dof],
-            r=self.references.evaluate(t)[0], tau=raw.ctrl[:n][:, arm.arm_actuators] + dist,
-            tau_dist=dist, base=raw.qpos[:n][:, arm.base_qpos],
-            base_ref=self.base.evaluate(t)[0],
+            t=t, q=raw.q[:n], qd=raw.qd[:n], r=r, tau=raw.tau[:n], tau_dist=raw.dist[:n],
+            base=raw.base[:n], base_ref=base_ref,
             meta={"timestep": arm.timestep, "control_period": self.substeps * arm.timestep,
                   "log_period": self.log_every * self.substeps * arm.timestep,
                   "duration": self.duration, "fused": self.fused,
@@ -250,8 +253,7 @@ class ClosedLoop:
 
     def _check(self, d, raw: _RawLog, i: int) -> None:
         """Raise _Diverged naming the time and joint if row i (or MuJoCo) shows a bad state."""
-        arm = self.arm
-        q, qd = raw.qpos[i, arm.arm_qpos], raw.qvel[i, arm.arm_dof]
+        q, qd = raw.q[i], raw.qd[i]
         bad = ~np.isfinite(qd) | ~np.isfinite(q) | (np.abs(qd) > self.rate_limit)
         warnings = [w.name for w in (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL,
                                      mujoco.mjtWarning.mjWARN_BADQPOS) if d.warning[w].number]
@@ -322,7 +324,8 @@ class ClosedLoop:
         half_dt = 0.5 * arm.timestep  # = half the control period (fused only when they are equal)
         lim, log_dt = self.rate_limit, every * arm.timestep
         ff = np.empty((CHUNK_STEPS, 10))
-        compiled = kernel.compiled_chunk() if self.kernel == "numba" else None
+        compiled = self.kernel == "compiled"
+        scratch = np.empty(n + 6)
         i = 1
         for k0 in range(0, self.n_control, CHUNK_STEPS):
             k1 = min(k0 + CHUNK_STEPS, self.n_control)
@@ -331,12 +334,13 @@ class ClosedLoop:
             ff[:nk, 0:4] = refs[:, 0:4]
             np.negative(dist, out=ff[:nk, 4:6])
             ff[:nk, 6:10] = ubase
-            if compiled is not None:
-                z = bufs[0]
-                i, status = compiled(m._address, d._address, s, z, ff, dist, qpos, qvel, ctrl, n, iq,
-                                     aq0, aq1, av0, av1, kappa, phi, half_dt, every, k0, nk, lim,
-                                     raw.qpos, raw.qvel, raw.ctrl, raw.dist, i)
-                self._check(d, raw, i - 1)  # status 1 stopped at a bad row: this raises
+            if compiled:
+                i, _ = kernel.run_chunk(m, d, s, za, scratch, ff, np.ascontiguousarray(dist), n=n, iq=iq,
+                                        arm_qpos=arm.arm_qpos, arm_dof=arm.arm_dof,
+                                        base_qpos=arm.base_qpos, kappa=kappa, phi=phi,
+                                        half_dt=half_dt, every=every, step0=k0, nk=nk, lim=lim,
+                                        raw=raw, log_i=i)
+                self._check(d, raw, i - 1)  # a bad rate stopped the chunk at row i - 1: raises
                 if progress is not None:
                     progress(float(d.time))
                 continue
@@ -360,7 +364,7 @@ class ClosedLoop:
             self._check(d, raw, i - 1)
             if progress is not None:
                 progress(float(d.time))
-        final = bufs[0] if compiled is not None else bufs[self.n_control & 1]
+        final = za if compiled else bufs[self.n_control & 1]
         self.controller.linear.reset(final[:n])
         return i
 
@@ -376,17 +380,25 @@ class _Diverged(Exception):
 
 
 class _RawLog:
-    """Preallocated raw rows: full qpos, qvel, ctrl and the applied disturbance; row i at i * log_dt."""
+    """Preallocated log columns, filled during the run; row i is at i * log_dt.
 
-    def __init__(self, n: int, m: mujoco.MjModel, log_dt: float):
+    Only what the :class:`Log` keeps is stored (12 floats a row), so memory is the
+    log's own: a 1-hour run at 100 Hz holds about 35 MB here.
+    """
+
+    def __init__(self, n: int, arm: ArmModel, log_dt: float):
         self.t = np.arange(n) * log_dt
-        self.qpos = np.full((n, m.nq), np.nan)
-        self.qvel = np.full((n, m.nv), np.nan)
-        self.ctrl = np.full((n, m.nu), np.nan)
+        self.q = np.full((n, 2), np.nan)
+        self.qd = np.full((n, 2), np.nan)
+        self.base = np.full((n, 4), np.nan)
+        self.tau = np.full((n, 2), np.nan)
         self.dist = np.zeros((n, 2))
+        self._aq, self._av, self._bq = arm.arm_qpos, arm.arm_dof, arm.base_qpos
+        self._act = arm.arm_actuators
 
     def record(self, i: int, d, dist) -> None:
-        self.qpos[i] = d.qpos
-        self.qvel[i] = d.qvel
-        self.ctrl[i] = d.ctrl
+        self.q[i] = d.qpos[self._aq]
+        self.qd[i] = d.qvel[self._av]
+        self.base[i] = d.qpos[self._bq]
         self.dist[i] = dist
+        self.tau[i] = d.ctrl[self._act] + dist  # the controller's torque (ctrl = tau - dist)

@@ -28,7 +28,7 @@ def _imp(poles=-2.0):
 def _runs(controller, **kw):
     modes = [("generic", dict(fused=False)), ("numpy", dict(kernel="numpy"))]
     if kernel.available():
-        modes.append(("numba", dict(kernel="numba")))
+        modes.append(("compiled", dict(kernel="compiled")))
     return {name: ClosedLoop(ARM, controller, **kw, **opts).run() for name, opts in modes}
 
 
@@ -97,7 +97,7 @@ def test_control_period_must_be_a_whole_number_of_steps():
         ClosedLoop(ARM, _imp(), duration=1.0, log_period=0.0105)
     with pytest.raises(ScenarioError, match=r"duration must be > 0"):
         ClosedLoop(ARM, _imp(), duration=0.0)
-    with pytest.raises(ScenarioError, match=r"kernel must be 'auto', 'numba' or 'numpy', got 'gpu'"):
+    with pytest.raises(ScenarioError, match=r"kernel must be 'auto', 'compiled' or 'numpy', got 'gpu'"):
         ClosedLoop(ARM, _imp(), duration=1.0, kernel="gpu")
 
 

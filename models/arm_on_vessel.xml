@@ -60,7 +60,7 @@
   <worldbody>
     <light name="sun" pos="2 -4 8" dir="-0.2 0.4 -1" directional="true" castshadow="true"/>
     <geom name="sea" type="plane" size="60 60 0.1" pos="0 0 0.25" material="sea"/>
-    <camera name="overview" pos="3.2 -3.4 2.8" mode="targetbody" target="link1" fovy="45"/>
+    <camera name="overview" pos="2.0 -2.2 2.4" mode="targetbody" target="link1" fovy="45"/>
     <camera name="side" pos="0 -5.5 1.8" xyaxes="1 0 0 0 0.25 1" fovy="45"/>
 
     <body name="heave_body">

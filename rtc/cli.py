@@ -120,6 +120,37 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_render(args: argparse.Namespace) -> int:
+    import os
+    import warnings
+
+    os.environ.setdefault("MUJOCO_GL", "egl")  # before rtc.render imports mujoco's GL
+
+    from rtc import render, scenario
+    from rtc.errors import DivergenceError
+    from rtc.model import ArmModel
+
+    if args.fps <= 0 or args.speed <= 0:
+        raise CliError(f"--fps and --speed must be > 0, got {args.fps} and {args.speed}")
+    sc = scenario.load(args.scenario)
+    if args.duration is not None:
+        sc = sc.with_duration(args.duration)
+    out = _out_dir(args.out)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        loop = scenario.closed_loop(sc)
+    try:
+        log = loop.run()
+    except DivergenceError as exc:
+        log = exc.log
+        print(f"rtc render: {exc}; rendering the run up to that point", file=sys.stderr)
+    path = render.render_video(ArmModel(**sc.model), log, out / f"{sc.name}.mp4", fps=args.fps,
+                               width=args.width, height=args.height, camera=args.camera,
+                               speed=args.speed, shadows=not args.fast, reflections=not args.fast)
+    print(f"rtc render: wrote {path}")
+    return EXIT_OK
+
+
 def _out_dir(path: str):
     from pathlib import Path
 
@@ -215,6 +246,18 @@ def build_parser() -> argparse.ArgumentParser:
                    help="20 s runs with poles at -3 (a fast smoke run; not the paper's settings)")
     p.add_argument("--no-beyond", action="store_true", help="skip the irregular-sea experiments")
     p.set_defaults(func=_cmd_reproduce)
+
+    p = sub.add_parser("render", help="simulate a scenario and render an MP4 video offscreen (EGL)")
+    p.add_argument("scenario", help="scenario TOML file")
+    p.add_argument("--out", required=True, help="output directory (created if missing)")
+    p.add_argument("--duration", type=float, default=None, help="override the scenario's duration [s]")
+    p.add_argument("--fps", type=float, default=30.0, help="video frames per second")
+    p.add_argument("--speed", type=float, default=1.0, help="simulated seconds per video second")
+    p.add_argument("--width", type=int, default=1280)
+    p.add_argument("--height", type=int, default=720)
+    p.add_argument("--camera", default="overview", help="camera name in the model (overview, side)")
+    p.add_argument("--fast", action="store_true", help="no shadows or reflections (about 4x faster)")
+    p.set_defaults(func=_cmd_render)
 
     p = sub.add_parser("bench", help="speed and memory benchmarks")
     p.add_argument("--json", action="store_true", help="print one JSON object")

@@ -1,0 +1,257 @@
+"""Scenario files: every shipped one runs; every invalid key or value names the file, the key, the reason."""
+
+import re
+import warnings
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rtc import scenario
+from rtc.errors import ScenarioError
+
+SHIPPED = sorted(p.stem for p in Path(str(resources.files("rtc.scenarios"))).glob("*.toml"))
+SRC = "bad.toml"
+
+
+def _closed_loop(sc, **kw):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # design warnings (pole deviation) are not under test here
+        return scenario.closed_loop(sc, **kw)
+
+
+def test_the_paper_and_beyond_scenarios_are_shipped():
+    expected = {"fig4", "fig5", "fig6"} | {f"table1_{role}_{sig}_{kind}" for role in ("reference", "disturbance")
+                                           for sig in ("step", "ramp", "sine") for kind in ("pid", "imp")}
+    assert expected <= set(SHIPPED)
+    assert {"sea_state_4_imp", "sea_state_5_pid"} <= set(SHIPPED)
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_every_shipped_scenario_loads_and_runs(name):
+    sc = scenario.load(scenario.shipped(name))
+    assert sc.name == name and sc.source.endswith(f"{name}.toml")
+    assert sc.duration > 0 and 0 < sc.steady_fraction < 1
+    log = _closed_loop(sc, duration=0.05).run()
+    assert len(log) == 6  # t = 0, 0.01, ..., 0.05 at the default 100 Hz log rate
+    np.testing.assert_allclose(log.t, np.arange(6) * 0.01, atol=1e-12)
+    assert np.all(np.isfinite(log.q)) and np.all(np.isfinite(log.tau))
+
+
+def test_shipped_unknown_name_lists_the_available_ones():
+    with pytest.raises(ScenarioError, match=r"no shipped scenario 'nope'; available: .*fig4, fig5, fig6") as info:
+        scenario.shipped("nope")
+    for name in SHIPPED:
+        assert name in str(info.value)
+
+
+def _bad(data, key, reason):
+    """from_dict(data) raises a ScenarioError that starts with 'bad.toml: KEY: ' and names the reason."""
+    with pytest.raises(ScenarioError, match=rf"^{re.escape(SRC)}: {re.escape(key)}: .*{reason}"):
+        scenario.from_dict(data, source=SRC)
+
+
+@pytest.mark.parametrize("data, key, reason", [
+    # unknown keys, at every level
+    ({"duration": 1.0, "foo": 1}, "foo", "unknown key; valid keys: controller, description, disturbance"),
+    ({"duration": 1.0, "controller": {"foo": 1}}, "controller.foo", "unknown key"),
+    ({"duration": 1.0, "controller": {"psi": {"foo": 1}}}, "controller.psi.foo", "unknown key"),
+    ({"duration": 1.0, "simulation": {"initial": {"phi": 0.1}}}, "simulation.initial.phi",
+     "unknown key; valid keys: psi, psi_dot, theta, theta_dot"),
+    ({"duration": 1.0, "simulation": {"dt": 0.001}}, "simulation.dt", "unknown key"),
+    ({"duration": 1.0, "metrics": {"window": 0.2}}, "metrics.window", "unknown key"),
+    ({"duration": 1.0, "model": {"mass": 1.0}}, "model.mass", "unknown key; valid keys: .*link2_mass"),
+    # wrong types
+    ({"duration": "5"}, "duration", r"must be a number, got '5' \(str\)"),
+    ({"duration": True}, "duration", r"must be a number, got True \(bool\)"),
+    ({"duration": 1.0, "controller": {"poles": "x"}}, "controller.poles[0]", "must be a number, got 'x'"),
+    ({"duration": 1.0, "controller": {"gains": [1.0, 2.0]}}, "controller.gains", r"must be \[Kp, Ki, Kd\]"),
+    ({"duration": 1.0, "controller": {"theta": 5}}, "controller.theta", "must be a table"),
+    ({"duration": 1.0, "simulation": {"initial": {"theta": "a"}}}, "simulation.initial.theta",
+     "must be a number"),
+    ({"duration": 1.0, "name": 5}, "name", "must be a non-empty string"),
+    # missing or out of range
+    ({}, "duration", "is required"),
+    ({"duration": -1.0}, "duration", r"must be > 0, got -1.0"),
+    ({"duration": 0}, "duration", r"must be > 0"),
+    ({"duration": float("inf")}, "duration", "must be finite"),
+    ({"duration": 1.0, "controller": {"poles": 0.0}}, "controller.poles",
+     r"open left half-plane \(< 0\), got 0.0"),
+    ({"duration": 1.0, "controller": {"poles": [-1.0, 2.0]}}, "controller.poles", "got 2.0"),
+    ({"duration": 1.0, "controller": {"psi": {"poles": []}}}, "controller.psi.poles", "must not be empty"),
+    ({"duration": 1.0, "metrics": {"steady_fraction": 1.0}}, "metrics.steady_fraction", "must be < 1, got 1.0"),
+    ({"duration": 1.0, "metrics": {"steady_fraction": 0.0}}, "metrics.steady_fraction", "must be > 0"),
+    ({"duration": 1.0, "controller": {"w0": 0.0}}, "controller.w0", "must be > 0, got 0.0"),
+    ({"duration": 1.0, "controller": {"theta": {"w0": -1.0}}}, "controller.theta.w0", "must be > 0"),
+    ({"duration": 1.0, "controller": {"w0": "fast"}}, "controller.w0", "must be a number"),
+    ({"duration": 1.0, "simulation": {"rate_limit": -1.0}}, "simulation.rate_limit", "must be > 0"),
+    ({"duration": 1.0, "simulation": {"control_period": 0.0}}, "simulation.control_period", "must be > 0"),
+    # unknown names
+    ({"duration": 1.0, "controller": {"type": "lqr"}}, "controller.type",
+     r"must be one of \['imp', 'pid'\], got 'lqr'"),
+    ({"duration": 1.0, "controller": {"compensation": "magic"}}, "controller.compensation",
+     "must be one of .*'unbalance'.*got 'magic'"),
+    ({"duration": 1.0, "controller": {"internal_model": ["ramp", "cubic"]}}, "controller.internal_model",
+     "unknown generator 'cubic'"),
+    ({"duration": 1.0, "controller": {"internal_model": ["step:2"]}}, "controller.internal_model",
+     "unknown generator 'step:2'"),
+    ({"duration": 1.0, "controller": {"psi": {"internal_model": ["sine:abc"]}}},
+     "controller.psi.internal_model", "bad frequency in 'sine:abc'"),
+    ({"duration": 1.0, "controller": {"internal_model": 5}}, "controller.internal_model",
+     "must be a list of names"),
+    # signals, sea, model parameters (the reason comes from rtc.signals / rtc.waves / rtc.model)
+    ({"duration": 1.0, "reference": {"theta": {"type": "saw"}}}, "reference",
+     "theta: type must be one of .*'step'.*got 'saw'"),
+    ({"duration": 1.0, "disturbance": {"psi": {"type": "step", "amplitude": 1.0, "foo": 2}}}, "disturbance",
+     r"psi \(step\): unknown key\(s\) \['foo'\]"),
+    ({"duration": 1.0, "reference": {"phi": {"type": "step", "amplitude": 1.0}}}, "reference",
+     r"unknown key\(s\) \['phi'\]"),
+    ({"duration": 1.0, "sea": {"type": "irregular", "spectrum": "jonswap", "sea_state": 9, "seed": 1}},
+     "sea", r"sea_state must be one of \[3, 4, 5, 6\], got 9"),
+    ({"duration": 1.0, "sea": {"type": "stormy"}}, "sea", "type must be one of .*got 'stormy'"),
+    ({"duration": 1.0, "model": {"link2_mass": -1}}, "model", r"link2_mass must be > 0, got -1"),
+])
+def test_validation_errors_name_the_file_the_key_and_the_reason(data, key, reason):
+    _bad(data, key, reason)
+
+
+def test_control_period_must_be_a_multiple_of_the_timestep():
+    sc = scenario.from_dict({"duration": 1.0, "simulation": {"control_period": 0.0015}}, source=SRC)
+    with pytest.raises(ScenarioError, match=rf"^{SRC}: simulation: control_period=0.0015 s must be a whole "
+                                            r"multiple of the physics timestep 0.001 s \(e.g. 0.002\)"):
+        _closed_loop(sc)
+
+
+def test_dominant_w0_needs_an_irregular_sea():
+    sc = scenario.from_dict({"duration": 1.0, "controller": {"psi": {"w0": "dominant"}}}, source=SRC)
+    assert sc.controller.psi.w0 == "dominant" and sc.controller.theta.w0 == 1.0
+    with pytest.raises(ScenarioError, match=rf'^{SRC}: controller: w0 = "dominant": a still sea has no '
+                                            "dominant frequency"):
+        _closed_loop(sc)
+    with pytest.raises(ScenarioError, match="needs an irregular"):
+        scenario.generators(sc.controller.psi)
+    assert scenario.generators(sc.controller.psi, dominant=0.7) == ["ramp", ("sine", 0.7)]
+
+
+def test_dominant_w0_takes_the_seas_roll_frequency():
+    sc = scenario.load(scenario.shipped("sea_state_5_imp"))
+    w = float(sc.sea.dominant_frequency("roll"))
+    assert sc.controller.theta.w0 == sc.controller.psi.w0 == "dominant" and 0.1 < w < 3.0
+    c = _closed_loop(sc, duration=0.05).controller
+    z = np.exp(1j * w * sc.control_period)
+    for block in c.linear.blocks:
+        eig = np.linalg.eigvals(c.linear.A[block, block])
+        assert np.min(np.abs(eig - z)) < 1e-9 and np.min(np.abs(eig - z.conjugate())) < 1e-9
+
+
+def test_unstabilising_pid_gains_are_a_scenario_error():
+    sc = scenario.from_dict({"duration": 1.0, "controller": {"type": "pid", "gains": [-50.0, 1.0, 1.0]}},
+                            source=SRC)
+    with pytest.raises(ScenarioError, match=rf"^{SRC}: controller: PID gains Kp=-50.*cannot stabilise"):
+        _closed_loop(sc)
+
+
+def test_load_errors_name_the_file(tmp_path):
+    missing = tmp_path / "nope.toml"
+    with pytest.raises(ScenarioError, match=rf"^{re.escape(str(missing))}: scenario file does not exist"):
+        scenario.load(missing)
+    broken = tmp_path / "broken.toml"
+    broken.write_text('duration = 5\n[controller\ntype = "imp"\n')
+    with pytest.raises(ScenarioError, match=rf"^{re.escape(str(broken))}: not valid TOML: .*line 2"):
+        scenario.load(broken)
+    bad = tmp_path / "bad_key.toml"
+    bad.write_text("duration = 5.0\n[controller]\nfoo = 1\n")
+    with pytest.raises(ScenarioError, match=rf"^{re.escape(str(bad))}: controller.foo: unknown key"):
+        scenario.load(bad)
+
+
+def test_defaults_and_name_from_the_file(tmp_path):
+    path = tmp_path / "my_run.toml"
+    path.write_text("duration = 2.5\n")
+    sc = scenario.load(path)
+    assert sc.name == "my_run" and sc.source == str(path) and sc.duration == 2.5
+    assert (sc.control_period, sc.log_period, sc.rate_limit, sc.steady_fraction) == (0.001, 0.01, 1000.0, 0.2)
+    assert sc.initial == (0.0, 0.0, 0.0, 0.0)
+    c = sc.controller
+    assert (c.type, c.compensation, c.psi_star) == ("imp", "unbalance", 0.0)
+    assert c.theta == c.psi == scenario.JointDesign()
+    assert c.theta.poles == (-1.0,) and c.theta.w0 == 1.0 and c.theta.internal_model == ("ramp", "sine")
+
+
+def test_values_reach_the_scenario():
+    sc = scenario.from_dict({
+        "name": "x", "duration": 3, "model": {"link2_mass": 20.0},
+        "simulation": {"control_period": 0.002, "log_period": 0.02, "rate_limit": 50.0,
+                       "initial": {"psi": 0.3, "theta_dot": -0.1}},
+        "controller": {"type": "pid", "poles": [-2.0, -3.0, -4.0], "psi": {"gains": [10.0, 2.0, 5.0]}},
+        "reference": {"theta": {"type": "step", "amplitude": 0.5}},
+        "metrics": {"steady_fraction": 0.5},
+    }, source=SRC)
+    assert sc.duration == 3.0 and isinstance(sc.duration, float)
+    assert sc.model == {"link2_mass": 20.0}
+    assert (sc.control_period, sc.log_period, sc.rate_limit, sc.steady_fraction) == (0.002, 0.02, 50.0, 0.5)
+    assert sc.initial == (0.0, 0.3, -0.1, 0.0)
+    assert sc.controller.theta.poles == (-2.0, -3.0, -4.0) and sc.controller.theta.gains is None
+    assert sc.controller.psi.gains == (10.0, 2.0, 5.0) and sc.controller.psi.poles == (-2.0, -3.0, -4.0)
+    r, _, _ = sc.reference.evaluate(np.array([1.0]))
+    np.testing.assert_allclose(r, [[0.5, 0.0]])
+    loop = _closed_loop(sc)
+    assert loop.substeps == 2 and loop.log_every == 10 and loop.rate_limit == 50.0
+    np.testing.assert_allclose(loop.q0, [0.0, 0.3])
+    np.testing.assert_allclose(loop.qd0, [-0.1, 0.0])
+    assert loop.arm.parameters()["link2_mass"] == 20.0
+
+
+def test_with_duration():
+    sc = scenario.load(scenario.shipped("fig5"))
+    short = sc.with_duration(2.0)
+    assert short.duration == 2.0 and sc.duration == 60.0
+    assert short.controller == sc.controller and short.source == sc.source
+    with pytest.raises(ScenarioError, match=r"fig5.toml: duration: must be > 0, got -1.0"):
+        sc.with_duration(-1.0)
+    with pytest.raises(ScenarioError, match=r"fig5.toml: duration: must be a number"):
+        sc.with_duration("2")
+    assert _closed_loop(short).duration == 2.0
+    assert _closed_loop(sc, duration=0.5).duration == 0.5
+
+
+def test_per_joint_overrides_reach_the_built_controller():
+    sc = scenario.from_dict({"duration": 1.0, "controller": {"w0": 1.0, "poles": -2.0,
+                                                             "psi": {"w0": 2.0, "poles": -3.0}}}, source=SRC)
+    th, ps = sc.controller.theta, sc.controller.psi
+    assert (th.w0, th.poles) == (1.0, (-2.0,)) and (ps.w0, ps.poles) == (2.0, (-3.0,))
+    assert scenario.generators(th) == ["ramp", ("sine", 1.0)]
+    assert scenario.generators(ps) == ["ramp", ("sine", 2.0)]
+    c = _closed_loop(sc).controller
+    dt = sc.control_period
+    blocks = c.linear.blocks
+    for block, w in zip(blocks, (1.0, 2.0)):
+        eig = np.linalg.eigvals(c.linear.A[block, block])
+        # the internal model s^2 (s^2 + w^2), sampled: z = 1 (twice) and z = e^{+-j w dt}
+        for z in (np.exp(1j * w * dt), np.exp(-1j * w * dt)):
+            assert np.min(np.abs(eig - z)) < 1e-9
+        assert np.sum(np.abs(eig - 1.0) < 1e-6) == 2
+    other = np.linalg.eigvals(c.linear.A[blocks[0], blocks[0]])
+    assert np.min(np.abs(other - np.exp(2j * dt))) > 1e-4  # theta keeps w0 = 1
+    # closed-loop poles at the per-joint design, e^{p dt} with p = -2 (theta), -3 (psi)
+    for report, p in zip(c.reports, (-2.0, -3.0)):
+        np.testing.assert_allclose(np.abs(report["poles"]), np.exp(p * dt), rtol=1e-4)
+        assert report["stable"]
+
+
+def test_extra_internal_model_generator_at_its_own_frequency():
+    sc = scenario.from_dict({"duration": 1.0, "controller": {
+        "theta": {"internal_model": ["ramp", "sine", "sine:3.0"]}}}, source=SRC)
+    assert scenario.generators(sc.controller.theta) == ["ramp", ("sine", 1.0), ("sine", 3.0)]
+    c = _closed_loop(sc).controller
+    eig = np.linalg.eigvals(c.linear.A[c.linear.blocks[0], c.linear.blocks[0]])
+    assert np.min(np.abs(eig - np.exp(3j * sc.control_period))) < 1e-9
+
+
+def test_pid_poles_are_repeated_three_times():
+    sc = scenario.from_dict({"duration": 1.0, "controller": {"type": "pid", "poles": -2.0}}, source=SRC)
+    c = _closed_loop(sc).controller
+    for report in c.reports:
+        assert len(report["poles"]) == 3
+        np.testing.assert_allclose(np.abs(report["poles"]), np.exp(-2.0 * sc.control_period), rtol=1e-3)

@@ -5,9 +5,13 @@
 * ``closed_loop_step_us``: :class:`rtc.sim.ClosedLoop` per physics step with the
   internal-model controller on both joints, unbalance compensation, a JONSWAP
   sea-state-5 base and logging at 100 Hz; ``ratio`` = closed / raw.
-* ``python_control_s`` against ``rtc_s``: the same 60 s closed loop (analytical
-  plant of Eq. 1 with Eq. 3 disturbances, the same discrete controller, still
-  base) through python-control's ``input_output_response``, and through rtc.
+* ``python_control_s`` against ``rtc_s``: the paper's 60 s closed loop (internal-model
+  controller on both joints, unbalance compensation, step and ramp disturbances of
+  Eq. 3, still base): through python-control's ``input_output_response`` on the
+  analytical plant of Eq. 1 with the continuous controllers (RK45, rtol 1e-8: about the
+  accuracy of RK4 at 1 ms here), and through rtc (MuJoCo, the sampled controller).
+  ``python_control_max_difference_rad`` is the largest difference of the two answers
+  (sampling the controller at 1 ms accounts for it).
 * ``peak_rss_mb``: peak resident memory of a fresh process running a 1-hour
   simulated closed loop at the default log rate.
 

@@ -341,8 +341,8 @@ def run_sweep(base: Base, grid: Grid, *, client=None, scheduler: str = "processe
         client: a ``dask.distributed.Client`` (a :class:`LocalSweepCluster`'s, or one
             connected to ``tcp://scheduler:8786``); when given, ``scheduler`` and
             ``workers`` are ignored.
-        scheduler: the local Dask scheduler: ``"processes"`` (one process per worker,
-            each compiling the inner loop once), ``"threads"`` or ``"synchronous"``.
+        scheduler: the local Dask scheduler: ``"processes"`` (one spawned process per worker,
+            each paying its start-up once), ``"threads"`` or ``"synchronous"``.
         workers: local worker count (default: Dask's, the number of cores).
         metrics: ``metrics(log, scenario) -> dict`` run in the worker (a module-level
             function, so processes can import it); default :func:`default_metrics`.

@@ -162,3 +162,19 @@ def test_script_bad_input_exits_2_with_one_line(args, match, tmp_path):
                        capture_output=True, text=True, timeout=60)
     assert p.returncode == 2 and match in p.stderr and len(p.stderr.strip().splitlines()) == 1, p.stderr
     assert not (tmp_path / "x.json").exists()
+
+
+def test_a_point_whose_controller_cannot_be_designed_raises_naming_the_point():
+    # w0 = "dominant" needs an irregular sea: valid as a table, refused when the controller is built
+    with pytest.raises(ScenarioError, match=r"sweep point 1: sea=\{'type': 'still'\}, duration=1.0\): "
+                                            r'controller: w0 = "dominant"'):
+        sweep.run_sweep(SEA, [{"duration": 1.0}, {"sea": {"type": "still"}, "duration": 1.0}],
+                        scheduler="synchronous")
+
+
+def test_progress_bar_leaves_the_numbers_alone(capsys):
+    grid = {"controller.poles": [-1.0, -2.0], "duration": [1.0]}
+    quiet = sweep.run_sweep(SEA, grid, scheduler="synchronous")
+    shown = sweep.run_sweep(SEA, grid, scheduler="synchronous", progress=True)
+    assert _numbers(shown) == _numbers(quiet)
+    assert "2/2" in capsys.readouterr().err

@@ -151,6 +151,41 @@ def _cmd_render(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from rtc import sweep
+
+    grid: dict[str, list] = {}
+    for item in args.set or ():
+        key, sep, values = item.partition("=")
+        if not sep or not key or not values:
+            raise CliError(f"--set expects KEY=V1,V2,..., got {item!r}")
+        grid[key.strip()] = [_toml_value(v.strip()) for v in values.split(",")]
+    if args.workers is not None and args.workers < 1:
+        raise CliError(f"--workers must be >= 1, got {args.workers}")
+    out = _out_dir(args.out)
+    results = sweep.run_sweep(args.scenario, grid, scheduler=args.scheduler, workers=args.workers,
+                              progress=True)
+    sweep.write_results(out / "sweep.json", results)
+    from rtc.io import write_text
+
+    table = sweep.to_table(results)
+    write_text(out / "sweep.md", table)
+    print(table)
+    diverged = sum(1 for r in results if r["diverged"])
+    print(f"rtc sweep: {len(results)} points, {diverged} diverged; wrote {out / 'sweep.json'}")
+    return EXIT_OK
+
+
+def _toml_value(text: str):
+    """A grid value as TOML reads it: number, boolean, or (quoted or bare) string."""
+    import tomllib
+
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
 def _out_dir(path: str):
     from pathlib import Path
 
@@ -197,6 +232,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
     if args.steps < 1000:
         raise CliError(f"--steps must be >= 1000, got {args.steps}")
+    if args.repeats < 1:
+        raise CliError(f"--repeats must be >= 1, got {args.repeats}")
     if args.hour < 0:
         raise CliError(f"--memory-run must be >= 0 s, got {args.hour}")
     if args.compare_duration <= 0:
@@ -219,12 +256,20 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line on stderr (exit code 2)."""
+
+    def error(self, message: str):  # noqa: D401 - argparse's hook
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     from rtc import __version__
 
-    parser = argparse.ArgumentParser(prog="rtc", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="rtc", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"rtc {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
+                                parser_class=_Parser)
 
     p = sub.add_parser("check-model", help="check MuJoCo against the analytical model of Eq. 1-4")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -258,6 +303,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--camera", default="overview", help="camera name in the model (overview, side)")
     p.add_argument("--fast", action="store_true", help="no shadows or reflections (about 4x faster)")
     p.set_defaults(func=_cmd_render)
+
+    p = sub.add_parser("sweep", help="a parameter sweep over a scenario, in parallel on Dask")
+    p.add_argument("scenario", help="base scenario: a TOML file or a shipped name (e.g. sea_state_5_imp)")
+    p.add_argument("--set", action="append", metavar="KEY=V1,V2",
+                   help="dotted scenario key and its values, e.g. controller.poles=-1,-2 sea.seed=1,2,3")
+    p.add_argument("--out", required=True, help="output directory (created if missing)")
+    p.add_argument("--scheduler", default="processes", choices=("processes", "threads", "synchronous"))
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: the cores)")
+    p.set_defaults(func=_cmd_sweep)
 
     p = sub.add_parser("bench", help="speed and memory benchmarks")
     p.add_argument("--json", action="store_true", help="print one JSON object")

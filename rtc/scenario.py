@@ -167,15 +167,18 @@ def _joint_design(source: str, key: str, spec: Mapping[str, Any], base: JointDes
         if not isinstance(im, list) or not all(isinstance(g, str) for g in im):
             raise _err(source, f"{key}.internal_model", f"must be a list of names, got {im!r}")
         for g in im:
-            head, _, w = g.partition(":")
-            if head not in ("step", "ramp", "sine") or (w and head != "sine"):
+            head, colon, w = g.partition(":")
+            if head not in ("step", "ramp", "sine") or (colon and head != "sine"):
                 raise _err(source, f"{key}.internal_model",
                            f"unknown generator {g!r}; valid: 'step', 'ramp', 'sine', 'sine:W'")
-            if w:
+            if colon:
                 try:
-                    _positive(source, f"{key}.internal_model", float(w))
+                    freq = float(w)
                 except ValueError:
-                    raise _err(source, f"{key}.internal_model", f"bad frequency in {g!r}") from None
+                    freq = math.nan
+                if not (math.isfinite(freq) and freq > 0):
+                    raise _err(source, f"{key}.internal_model",
+                               f"{g!r}: W must be a frequency > 0 in rad/s, e.g. 'sine:2.0'")
         out["internal_model"] = tuple(im)
     if "gains" in spec:
         g = spec["gains"]

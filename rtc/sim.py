@@ -119,12 +119,17 @@ class Log:
 _COLUMNS = ("t", "q", "qd", "r", "tau", "tau_dist", "base", "base_ref")
 
 
-def steps_per_period(period: float, timestep: float, *, name: str = "control_period") -> int:
-    """The whole number of physics steps in ``period`` [s], or a ScenarioError."""
+def steps_per_period(period: float, timestep: float, *, name: str = "control_period",
+                     unit: str = "the physics timestep") -> int:
+    """The whole number of ``timestep`` s in ``period`` [s], or a ScenarioError.
+
+    Args:
+        name: the period's name in messages.  unit: what ``timestep`` is, for messages.
+    """
     period = finite_float(name, period, error=ScenarioError, positive=True)
     k = round(period / timestep)
     if k < 1 or abs(k * timestep - period) > 1e-9 * period:
-        raise ScenarioError(f"{name}={period!r} s must be a whole multiple of the physics timestep "
+        raise ScenarioError(f"{name}={period!r} s must be a whole multiple of {unit} "
                             f"{timestep!r} s (e.g. {max(k, 1) * timestep:g})")
     return int(k)
 
@@ -184,7 +189,8 @@ class ClosedLoop:
         dt = arm.timestep
         ctrl_dt = getattr(controller, "dt", dt) if control_period is None else control_period
         self.substeps = steps_per_period(ctrl_dt, dt)
-        self.log_every = steps_per_period(log_period, self.substeps * dt, name="log_period")
+        self.log_every = steps_per_period(log_period, self.substeps * dt, name="log_period",
+                                          unit="the control period")
         self.n_control = int(math.ceil(self.duration / (self.substeps * dt) - 1e-9))
         self.q0 = np.asarray(q0, dtype=float).reshape(2)
         self.qd0 = np.asarray(qd0, dtype=float).reshape(2)

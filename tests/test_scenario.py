@@ -97,7 +97,7 @@ def _bad(data, key, reason):
     ({"duration": 1.0, "controller": {"internal_model": ["step:2"]}}, "controller.internal_model",
      "unknown generator 'step:2'"),
     ({"duration": 1.0, "controller": {"psi": {"internal_model": ["sine:abc"]}}},
-     "controller.psi.internal_model", "bad frequency in 'sine:abc'"),
+     "controller.psi.internal_model", "'sine:abc': W must be a frequency > 0 in rad/s"),
     ({"duration": 1.0, "controller": {"internal_model": 5}}, "controller.internal_model",
      "must be a list of names"),
     # signals, sea, model parameters (the reason comes from rtc.signals / rtc.waves / rtc.model)

@@ -5,34 +5,46 @@ from __future__ import annotations
 import csv
 import json
 import os
-import tempfile
-from collections.abc import Callable
+import secrets
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
 
 
-def atomic_write(path: str | Path, write: Callable[[IO], None], *, mode: str = "w") -> Path:
-    """Write ``path`` through ``write(file)`` into a temporary file, then rename it into place."""
+@contextmanager
+def atomic_path(path: str | Path, *, suffix: str = ".tmp") -> Iterator[Path]:
+    """Yield a fresh temporary path beside ``path``; rename it into place on success.
+
+    The temporary file exists (empty, mode 0666 less the umask) when the block starts;
+    if the block raises it is removed and ``path`` is untouched. ``suffix`` lets
+    writers that infer a format from the name (e.g. ``.mp4``) see the right one.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    while True:
+        tmp = path.with_name(f".{path.name}.{secrets.token_hex(6)}{suffix}")
+        try:
+            os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
+            break
+        except FileExistsError:
+            continue
     try:
-        # mkstemp makes the file 0600; give it the mode an ordinary open() would (0666 - umask).
-        umask = os.umask(0)
-        os.umask(umask)
-        os.fchmod(fd, 0o666 & ~umask)
-        with os.fdopen(fd, mode, **({"newline": ""} if "b" not in mode else {})) as f:
-            write(f)
+        yield tmp
         os.replace(tmp, path)
     except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
+        tmp.unlink(missing_ok=True)
         raise
-    return path
+
+
+def atomic_write(path: str | Path, write: Callable[[IO], None], *, mode: str = "w") -> Path:
+    """Write ``path`` through ``write(file)`` into a temporary file, then rename it into place."""
+    with atomic_path(path) as tmp:
+        with open(tmp, mode, **({"newline": ""} if "b" not in mode else {})) as f:
+            write(f)
+    return Path(path)
 
 
 def _jsonable(obj: Any) -> Any:

@@ -24,7 +24,6 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import math  # noqa: E402
-import secrets  # noqa: E402
 from pathlib import Path  # noqa: E402
 from typing import Any  # noqa: E402
 
@@ -33,6 +32,7 @@ import numpy as np  # noqa: E402
 import numpy.typing as npt  # noqa: E402
 
 from rtc.errors import ModelError, ScenarioError  # noqa: E402
+from rtc.io import atomic_path  # noqa: E402
 from rtc.model import ArmModel  # noqa: E402
 from rtc.validation import finite_array, finite_float  # noqa: E402
 
@@ -217,17 +217,6 @@ def _interp(tf: np.ndarray, t: np.ndarray, x: np.ndarray) -> np.ndarray:
         if x.shape[1] else np.zeros((tf.size, 0))
 
 
-def _new_temp_file(path: Path) -> Path:
-    """Create an empty, uniquely named ``.mp4`` beside ``path`` (mode 0666 less the umask)."""
-    while True:
-        tmp = path.with_name(f".{path.name}.{secrets.token_hex(6)}.tmp.mp4")
-        try:
-            os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
-        except FileExistsError:
-            continue
-        return tmp
-
-
 def render_video(arm: ArmModel, log: Any, path: str | Path, *, fps: float = 30, width: int = 1280,
                  height: int = 720, camera: str | int = DEFAULT_CAMERA, speed: float = 1.0,
                  shadows: bool = True, reflections: bool = True) -> Path:
@@ -267,20 +256,11 @@ def render_video(arm: ArmModel, log: Any, path: str | Path, *, fps: float = 30, 
     tf = video_frame_times(t, fps=fps, speed=speed)
     qf, bf = _interp(tf, t, q), _interp(tf, t, base)
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = _new_temp_file(path)
-    try:
-        with Renderer(arm, width=w, height=h, camera=camera, shadows=shadows,
-                      reflections=reflections) as r, \
-                imageio.get_writer(tmp, format="FFMPEG", mode="I", fps=float(fps), codec="libx264",
-                                   pixelformat="yuv420p", macro_block_size=2) as writer:
-            for k in range(tf.size):
-                writer.append_data(r.frame(qf[k], bf[k] if bf.shape[1] else None))
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    with atomic_path(path, suffix=".tmp.mp4") as tmp, \
+            Renderer(arm, width=w, height=h, camera=camera, shadows=shadows,
+                     reflections=reflections) as r, \
+            imageio.get_writer(tmp, format="FFMPEG", mode="I", fps=float(fps), codec="libx264",
+                               pixelformat="yuv420p", macro_block_size=2) as writer:
+        for k in range(tf.size):
+            writer.append_data(r.frame(qf[k], bf[k] if bf.shape[1] else None))
     return path

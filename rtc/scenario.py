@@ -265,13 +265,18 @@ def load(path: str | Path) -> Scenario:
         ScenarioError: missing file, invalid TOML, or any invalid key or value.
     """
     path = Path(path)
+    return from_dict(read_toml(path), source=str(path))
+
+
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """The raw table of a scenario file (not validated); ScenarioError if missing or not TOML."""
+    path = Path(path)
     if not path.is_file():
         raise ScenarioError(f"{path}: scenario file does not exist")
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        return tomllib.loads(path.read_text(encoding="utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
         raise ScenarioError(f"{path}: not valid TOML: {e}") from None
-    return from_dict(data, source=str(path))
 
 
 def shipped(name: str) -> Path:

@@ -46,7 +46,6 @@ import json
 import math
 import os
 import time
-import tomllib
 import warnings
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
@@ -138,13 +137,7 @@ def base_table(base: Base) -> tuple[dict[str, Any], str]:
         text = os.fspath(base)
         looks_like_path = text.endswith(".toml") or os.sep in text or "/" in text or Path(text).is_file()
         path = Path(text) if looks_like_path else rtc_scenario.shipped(text)
-        if not path.is_file():
-            raise ScenarioError(f"{path}: scenario file does not exist")
-        try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
-            raise ScenarioError(f"{path}: not valid TOML: {e}") from None
-        source = str(path)
+        data, source = rtc_scenario.read_toml(path), str(path)
     else:
         raise ScenarioError(f"sweep base must be a Scenario, a scenario table, a .toml path or a "
                             f"shipped scenario name, got {base!r} ({type(base).__name__})")

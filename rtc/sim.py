@@ -30,7 +30,7 @@ from rtc import kernel
 from rtc.base import BaseSampler, servo_gains, set_base_state
 from rtc.errors import DivergenceError, ScenarioError
 from rtc.model import ARM_JOINTS, BASE_DOFS, ArmModel
-from rtc.validation import finite_float
+from rtc.validation import finite_array, finite_float
 
 #: Steps sampled ahead per chunk of the signal tables.
 CHUNK_STEPS = 2000
@@ -144,10 +144,11 @@ def _fused_core(controller: Any):
     mode = getattr(controller, "compensation", "unknown")
     if linear is None or mode not in (None, "none", "unbalance"):
         return None
+    if not (hasattr(linear, "state") and hasattr(linear, "reset")):
+        return None  # the fused loop reads the state and writes it back
     try:
         a, b, c, d = (np.asarray(getattr(linear, k), dtype=float) for k in ("A", "B", "C", "D"))
         kv = np.asarray(getattr(controller, "velocity_gain", (0.0, 0.0)), dtype=float).reshape(2)
-        linear.state, linear.reset  # noqa: B018 - the fused loop reads and restores the state
     except (AttributeError, ValueError):
         return None
     return a, b, c, d, kv, mode == "unbalance"
@@ -187,13 +188,18 @@ class ClosedLoop:
         self.base = base if base is not None else _StillSea()
         self.duration = finite_float("duration", duration, error=ScenarioError, positive=True)
         dt = arm.timestep
-        ctrl_dt = getattr(controller, "dt", dt) if control_period is None else control_period
+        designed = getattr(controller, "dt", None)
+        ctrl_dt = (designed or dt) if control_period is None else control_period
+        if designed is not None and control_period is not None and \
+                abs(float(designed) - float(control_period)) > 1e-12 * float(designed):
+            raise ScenarioError(f"control_period={control_period!r} s differs from the controller's "
+                                f"design period dt={designed!r} s; design it for the period it runs at")
         self.substeps = steps_per_period(ctrl_dt, dt)
         self.log_every = steps_per_period(log_period, self.substeps * dt, name="log_period",
                                           unit="the control period")
         self.n_control = int(math.ceil(self.duration / (self.substeps * dt) - 1e-9))
-        self.q0 = np.asarray(q0, dtype=float).reshape(2)
-        self.qd0 = np.asarray(qd0, dtype=float).reshape(2)
+        self.q0 = finite_array("q0", q0, shape=(2,), error=ScenarioError)
+        self.qd0 = finite_array("qd0", qd0, shape=(2,), error=ScenarioError)
         self.rate_limit = finite_float("rate_limit", rate_limit, error=ScenarioError, positive=True)
         self.fused = fused and self.substeps == 1 and _fused_core(controller) is not None
         if kernel not in ("auto", "compiled", "numpy"):

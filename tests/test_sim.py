@@ -99,6 +99,13 @@ def test_control_period_must_be_a_whole_number_of_steps():
         ClosedLoop(ARM, _imp(), duration=0.0)
     with pytest.raises(ScenarioError, match=r"kernel must be 'auto', 'compiled' or 'numpy', got 'gpu'"):
         ClosedLoop(ARM, _imp(), duration=1.0, kernel="gpu")
+    with pytest.raises(ScenarioError, match=r"control_period=0.002 s differs from the controller's "
+                                            r"design period dt=0.001 s"):
+        ClosedLoop(ARM, _imp(), duration=1.0, control_period=0.002)
+    with pytest.raises(ScenarioError, match=r"q0 must have shape \(2,\), got \(3,\)"):
+        ClosedLoop(ARM, _imp(), duration=1.0, q0=(0.0, 0.0, 0.0))
+    with pytest.raises(ScenarioError, match=r"qd0 must be finite"):
+        ClosedLoop(ARM, _imp(), duration=1.0, qd0=(0.0, float("nan")))
 
 
 def test_slower_control_period_runs_substeps():

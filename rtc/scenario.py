@@ -71,15 +71,17 @@ class JointDesign:
         w0: sine frequency of the internal model [rad/s], or ``"dominant"``: the sea's
             dominant roll frequency (irregular seas).
         internal_model: generator names ("step", "ramp", "sine", "sine:W").
-        gains: PID gains (Kp, Ki, Kd) when given instead of poles.
-        derivative_filter: PID derivative filter time constant [s].
+        gains: PID gains (Kp, Ki, Kd) [N m/rad, N m/(rad s), N m s/rad] instead of poles.
+        derivative_filter: with ``gains``, the PID's derivative filter time constant [s]
+            (None: derivative on the measured rate). With poles, four poles give a
+            filtered PID and three (or one value) an ideal one.
     """
 
     poles: tuple[float, ...] = (-1.0,)
     w0: float | str = 1.0
     internal_model: tuple[str, ...] = ("ramp", "sine")
     gains: tuple[float, float, float] | None = None
-    derivative_filter: float = 0.01
+    derivative_filter: float | None = None
 
 
 @dataclass(frozen=True)
@@ -314,11 +316,11 @@ def generators(design: JointDesign, *, dominant: float | None = None) -> list:
 def build_controller(spec: ControllerSpec, constants, *, dt: float, dominant: float | None = None):
     """The :class:`rtc.controllers.ServoController` a scenario asks for.
 
-    IMP: the internal model ``l`` of each joint is its ``internal_model`` generators
-    (they enter as disturbance generators; for the plant 1/(J s^2) the reference
-    generators they also cover follow from Eq. 5). PID: three poles (velocity
-    feedback on the derivative), four with ``derivative_filter`` set explicitly
-    through ``gains``... see :func:`rtc.controllers.pid_servo`.
+    IMP: each joint's internal model is its ``internal_model`` generators, passed
+    as disturbance generators (for the plant 1/(J s^2) they also cover references
+    of the same kinds, Eq. 5). PID: one pole value means three poles there (ideal
+    PID, derivative on the measured rate), a list of four a filtered PID; or
+    ``gains`` with an optional ``derivative_filter``.
     """
     from rtc import controllers
 
@@ -337,10 +339,14 @@ def build_controller(spec: ControllerSpec, constants, *, dt: float, dominant: fl
         if j.gains is not None:
             return None
         return list(j.poles) * 3 if len(j.poles) == 1 else list(j.poles)
+
+    def pid_filter(j: JointDesign):
+        return j.derivative_filter if j.gains is not None else None
     return controllers.pid_servo(
         constants, dt=dt, psi_star=spec.psi_star, compensation=comp,
         poles=controllers.PerJoint(pid_poles(th), pid_poles(ps)),
-        gains=controllers.PerJoint(th.gains, ps.gains))
+        gains=controllers.PerJoint(th.gains, ps.gains),
+        filter_tc=controllers.PerJoint(pid_filter(th), pid_filter(ps)))
 
 
 def closed_loop(scenario: Scenario, *, duration: float | None = None):

@@ -80,8 +80,9 @@ def _plain(value: Any) -> Any:
 
 
 def _joint_table(j: rtc_scenario.JointDesign) -> dict[str, Any]:
-    out = {"poles": list(j.poles), "w0": j.w0, "internal_model": list(j.internal_model),
-           "derivative_filter": j.derivative_filter}
+    out = {"poles": list(j.poles), "w0": j.w0, "internal_model": list(j.internal_model)}
+    if j.derivative_filter is not None:  # TOML has no null: absent means None
+        out["derivative_filter"] = j.derivative_filter
     if j.gains is not None:
         out["gains"] = list(j.gains)
     return out

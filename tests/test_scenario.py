@@ -255,3 +255,20 @@ def test_pid_poles_are_repeated_three_times():
     for report in c.reports:
         assert len(report["poles"]) == 3
         np.testing.assert_allclose(np.abs(report["poles"]), np.exp(-2.0 * sc.control_period), rtol=1e-3)
+
+
+def test_pid_derivative_filter_reaches_the_controller():
+    """gains alone: ideal PID (an integrator per joint, derivative on the rate); with a
+    derivative filter, one more state per joint; four poles likewise give a filtered PID."""
+    import warnings
+
+    def states(controller):
+        sc = scenario.from_dict({"duration": 1.0, "controller": controller})
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            loop = scenario.closed_loop(sc)
+        return loop.controller.linear.n_states, list(loop.controller.velocity_gain)
+
+    assert states({"type": "pid", "gains": [3.0, 1.0, 2.0]}) == (2, [2.0, 2.0])
+    assert states({"type": "pid", "gains": [3.0, 1.0, 2.0], "derivative_filter": 0.01}) == (4, [0.0, 0.0])
+    assert states({"type": "pid", "poles": [-1.0, -1.0, -1.0, -20.0]})[0] == 4

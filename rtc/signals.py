@@ -44,7 +44,7 @@ import numpy as np
 import numpy.typing as npt
 
 from rtc.errors import SignalError
-from rtc.validation import finite_float
+from rtc.validation import finite_array, finite_float
 
 __all__ = [
     "JOINTS", "Signal", "Constant", "ZERO", "Step", "Ramp", "Sine", "Sum", "JointSignals",
@@ -58,14 +58,8 @@ GeneratorSpec = tuple  # ("step",) | ("ramp",) | ("sine", w)
 
 
 def _times(t: npt.ArrayLike) -> np.ndarray:
-    """``t`` as a float array [s] with finite entries, or SignalError."""
-    try:
-        a = np.asarray(t, dtype=float)
-    except (TypeError, ValueError):
-        raise SignalError(f"t must be an array of real numbers [s], got {t!r}") from None
-    if not np.all(np.isfinite(a)):
-        raise SignalError(f"t must be finite, got non-finite entries in {a!r}")
-    return a
+    """``t`` [s] as a float array with finite entries, or SignalError."""
+    return finite_array("t", t, error=SignalError)
 
 
 def _real(cls: str, name: str, value: object, **kw: bool) -> float:

@@ -42,7 +42,7 @@ import numpy.typing as npt
 from scipy import integrate, optimize
 
 from rtc.errors import SignalError
-from rtc.validation import finite_float
+from rtc.validation import finite_array, finite_float
 
 __all__ = [
     "BASE_DOFS", "G", "SPECTRUM_KINDS", "wave_number", "pierson_moskowitz", "jonswap",
@@ -64,13 +64,7 @@ def _real(name: str, value: object, **kw: bool) -> float:
 
 
 def _freqs(name: str, w: npt.ArrayLike) -> np.ndarray:
-    try:
-        a = np.asarray(w, dtype=float)
-    except (TypeError, ValueError):
-        raise SignalError(f"{name} must be an array of real numbers, got {w!r}") from None
-    if not np.all(np.isfinite(a)):
-        raise SignalError(f"{name} must be finite, got {a!r}")
-    return a
+    return finite_array(name, w, error=SignalError)
 
 
 def wave_number(w: npt.ArrayLike) -> np.ndarray:

@@ -44,7 +44,7 @@ import numpy as np
 import numpy.typing as npt
 
 from rtc.errors import SignalError
-from rtc.validation import finite_array, finite_float
+from rtc.validation import check_table, finite_array, finite_float
 
 __all__ = [
     "JOINTS", "Signal", "Constant", "ZERO", "Step", "Ramp", "Sine", "Sum", "JointSignals",
@@ -320,13 +320,7 @@ _CLASSES = {"constant": Constant, "step": Step, "ramp": Ramp, "sine": Sine}
 
 def _check_keys(where: str, spec: Mapping[str, Any], *, required: Sequence[str],
                 optional: Sequence[str]) -> None:
-    valid = (*required, *optional)
-    unknown = [k for k in spec if k not in valid]
-    if unknown:
-        raise SignalError(f"{where}: unknown key(s) {unknown}; valid keys are {list(valid)}")
-    missing = [k for k in required if k not in spec]
-    if missing:
-        raise SignalError(f"{where}: missing key(s) {missing}; required keys are {list(required)}")
+    check_table(where, spec, required=tuple(required), optional=tuple(optional), error=SignalError)
 
 
 def from_dict(spec: Mapping[str, Any], *, where: str = "signal") -> Signal:

@@ -282,14 +282,21 @@ class ClosedLoop:
         raise _Diverged(f"simulation diverged at t={t:.4f} s: joint {ARM_JOINTS[j]!r} has {what}",
                         time=t, joint=ARM_JOINTS[j], rows=i + 1)
 
+    def _log_row(self, d, raw: _RawLog, i: int, dist: np.ndarray) -> int:
+        """Record log row i (a cheap rate check, the full one only when it fails); return i + 1."""
+        raw.record(i, d, dist)
+        lim = self.rate_limit
+        qd = raw.qd[i]
+        if not (-lim < qd[0] < lim and -lim < qd[1] < lim):
+            self._check(d, raw, i)
+        return i + 1
+
     def _run_generic(self, d, raw: _RawLog, progress) -> int:
         arm, m, ctrl = self.arm, self.arm.model, d.ctrl
         ia, ib = arm.arm_actuators, arm.base_actuators
         qpos, qvel, step = d.qpos, d.qvel, mujoco.mj_step
         aq, av = arm.arm_qpos, arm.arm_dof
         sub, every, update = self.substeps, self.log_every, self.controller.update
-        lim = self.rate_limit
-        av0, av1 = int(av[0]), int(av[1])
         i = 1
         for k0 in range(0, self.n_control, CHUNK_STEPS):
             k1 = min(k0 + CHUNK_STEPS, self.n_control)
@@ -302,10 +309,7 @@ class ClosedLoop:
                     ctrl[ib] = ubase[j]
                     step(m, d)
                 if (k0 + k + 1) % every == 0:
-                    raw.record(i, d, dist[j])
-                    if not (-lim < qvel[av0] < lim and -lim < qvel[av1] < lim):
-                        self._check(d, raw, i)
-                    i += 1
+                    i = self._log_row(d, raw, i, dist[j])
             self._check(d, raw, i - 1)
             if progress is not None:
                 progress(float(d.time))
@@ -334,7 +338,7 @@ class ClosedLoop:
         kappa = arm.constants.kappa if compensate else 0.0
         phi, every = arm.constants.phi, self.log_every
         half_dt = 0.5 * arm.timestep  # = half the control period (fused only when they are equal)
-        lim, log_dt = self.rate_limit, every * arm.timestep
+        lim = self.rate_limit
         ff = np.empty((CHUNK_STEPS, 10))
         compiled = self.kernel == "compiled"
         scratch = np.empty(n + 6)
@@ -369,10 +373,7 @@ class ClosedLoop:
                 ctrl[1] -= kappa * cos(psi + half_dt * z[iqd + 1] + phi)
                 step(m, d)
                 if (kk + 1) % every == 0:
-                    raw.record(i, d, dist[k])
-                    if not (-lim < qvel[av0] < lim and -lim < qvel[av1] < lim):
-                        self._check(d, raw, i)
-                    i += 1
+                    i = self._log_row(d, raw, i, dist[k])
             self._check(d, raw, i - 1)
             if progress is not None:
                 progress(float(d.time))

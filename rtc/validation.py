@@ -45,3 +45,22 @@ def finite_array(name: str, value: object, *, shape: tuple[int, ...] | None = No
     if not np.all(np.isfinite(a)):
         raise error(f"{name} must be finite, got {a!r}")
     return a
+
+
+def check_table(where: str, spec: object, *, required: tuple[str, ...] | list[str],
+                optional: tuple[str, ...] | list[str], error: type[Exception] = ValueError) -> None:
+    """Raise ``error`` unless ``spec`` is a mapping with all ``required`` keys and no others.
+
+    Messages start with ``where`` (how the user names the table) and list the valid keys.
+    """
+    from collections.abc import Mapping
+
+    valid = (*required, *optional)
+    if not isinstance(spec, Mapping):
+        raise error(f"{where} must be a table with keys {list(valid)}, got {spec!r}")
+    unknown = [k for k in spec if k not in valid]
+    if unknown:
+        raise error(f"{where}: unknown key(s) {unknown}; valid keys are {list(valid)}")
+    missing = [k for k in required if k not in spec]
+    if missing:
+        raise error(f"{where}: missing key(s) {missing}; required keys are {list(required)}")

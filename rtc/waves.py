@@ -42,7 +42,7 @@ import numpy.typing as npt
 from scipy import integrate, optimize
 
 from rtc.errors import SignalError
-from rtc.validation import finite_array, finite_float
+from rtc.validation import check_table, finite_array, finite_float
 
 __all__ = [
     "BASE_DOFS", "G", "SPECTRUM_KINDS", "wave_number", "pierson_moskowitz", "jonswap",
@@ -766,15 +766,7 @@ def _deep_copy(v: Any) -> Any:
 
 def _check_table(where: str, spec: object, *, required: Sequence[str],
                  optional: Sequence[str]) -> None:
-    valid = (*required, *optional)
-    if not isinstance(spec, Mapping):
-        raise SignalError(f"{where} must be a table with keys {list(valid)}, got {spec!r}")
-    unknown = [k for k in spec if k not in valid]
-    if unknown:
-        raise SignalError(f"{where}: unknown key(s) {unknown}; valid keys are {list(valid)}")
-    missing = [k for k in required if k not in spec]
-    if missing:
-        raise SignalError(f"{where}: missing key(s) {missing}; required keys are {list(required)}")
+    check_table(where, spec, required=tuple(required), optional=tuple(optional), error=SignalError)
 
 
 def _wrap(where: str, fn: Any, *args: Any, **kw: Any) -> Any:

@@ -8,6 +8,8 @@
 #include <stddef.h>
 #include <string.h>
 
+#include "_friction.h"
+
 typedef void (*mj_step_fn)(const void *m, void *d);
 
 /*
@@ -99,8 +101,8 @@ static inline void rtc_computed_torque(const double m[8], double v0, double v1, 
  * rtc/plant/friction.py): per physics step the motor saturates the command to +-lim and its
  * current loop lags it (exact mean of a first-order lag over the step: applied =
  * s + (tau_m - s) mean, then tau_m = s + (tau_m - s) decay; mean = 0: instant); the
- * Coulomb friction is the discrete stick of rtc_coulomb below (its bounds on the Stribeck
- * curve of the rate at the start of the step when static friction exceeds Coulomb), held over the step
+ * friction is the discrete stick of rtc_coulomb below (its bounds the friction law's, rtc/_friction.h,
+ * at the rate at the start of the step; again at the mid-step rate while slipping), held over the step
  * in qfrc_applied, with the joint's free acceleration estimated from the last step. A joint
  * the friction has held since the step that arrested it is anchored where that step left it:
  * the rate the stick cancels includes (q - anchor) / dt, so the joint does not creep while
@@ -122,8 +124,8 @@ typedef struct {
     int held[2];          /* the friction held the joint over the last step (within its bounds): 1 the
                              first such step (it arrested the joint), 2 a later one (anchored); 0 not */
     double anchor[2];     /* where a held joint is kept [rad] */
-    int stribeck_on;      /* static friction above Coulomb: bounds coulomb + (static - coulomb) exp(-(v/vs)^2) */
-    double spos[2], sneg[2], vs[2];
+    int law;              /* the friction law (rtc/_friction.h's enum rtc_friction_law_id): its bounds */
+    const double *lawp;   /* (2, n): the law's n parameters per joint (rtc_friction_laws[law].n), or NULL */
     int compliant;        /* a two-mass drive (rtc.plant.model's drive_stiffness): the friction acts on the
                              rotor hinges rq/rv (qpos/dof addresses) with their constant inertia rinertia
                              (G^2 Jm) instead of the link's; 0: on the link joints (aq/av), as before */
@@ -193,21 +195,14 @@ static inline void rtc_friction(const rtc_core *c, rtc_plant *pl, double k0, dou
             a = pl->qacc[jv[i]] + k[i] / inertia[i];
         double q = c->qpos[jq[i]];
         if (pl->held[i] < 2) pl->anchor[i] = q;  /* anchored after the step that arrested it */
-        double pos = pl->fpos[i], neg = pl->fneg[i];
-        if (pl->stribeck_on) {  /* the Stribeck curve at the rate at the start of the step
-                                   (rtc.plant.friction.FrictionSpec's static level and velocity) */
-            double r = v / pl->vs[i];
-            double e = exp(-(r * r));
-            pos = pl->fpos[i] + (pl->spos[i] - pl->fpos[i]) * e;
-            neg = pl->fneg[i] + (pl->sneg[i] - pl->fneg[i]) * e;
-        }
+        const rtc_friction_law *law = &rtc_friction_laws[pl->law];
+        const double *p = pl->lawp ? pl->lawp + i * law->n : NULL;
+        double pos, neg;  /* the law's bounds at the rate at the start of the step */
+        rtc_friction_bounds(pl->law, p, pl->fpos[i], pl->fneg[i], v, &pos, &neg);
         double f = rtc_coulomb(v + (q - pl->anchor[i]) / pl->dt, a, inertia[i], pl->dt, pos, neg);
-        if (pl->stribeck_on && !(f > -pos && f < neg)) {  /* slipping: the curve at the mid-step rate */
+        if (law->rate_dependent && !(f > -pos && f < neg)) {  /* slipping: the bounds at the mid-step rate */
             double vm = v + 0.5 * (a + f / inertia[i]) * pl->dt;
-            double r = vm / pl->vs[i];
-            double e = exp(-(r * r));
-            pos = pl->fpos[i] + (pl->spos[i] - pl->fpos[i]) * e;
-            neg = pl->fneg[i] + (pl->sneg[i] - pl->fneg[i]) * e;
+            rtc_friction_bounds(pl->law, p, pl->fpos[i], pl->fneg[i], vm, &pos, &neg);
             f = rtc_coulomb(v + (q - pl->anchor[i]) / pl->dt, a, inertia[i], pl->dt, pos, neg);
         }
         pl->held[i] = (f > -pos && f < neg) ? (pl->held[i] ? 2 : 1) : 0;
@@ -274,9 +269,9 @@ typedef struct { const char *type, *field; long offset; } rtc_layout_row;
     RTC_ROW(rtc_plant, ctrl_prev), RTC_ROW(rtc_plant, started), RTC_ROW(rtc_plant, zeta), \
     RTC_ROW(rtc_plant, gamma), RTC_ROW(rtc_plant, p), RTC_ROW(rtc_plant, eta), RTC_ROW(rtc_plant, dt), \
     RTC_ROW(rtc_plant, qacc), RTC_ROW(rtc_plant, held), RTC_ROW(rtc_plant, anchor), \
-    RTC_ROW(rtc_plant, stribeck_on), RTC_ROW(rtc_plant, spos), RTC_ROW(rtc_plant, sneg), RTC_ROW(rtc_plant, vs), \
+    RTC_ROW(rtc_plant, law), RTC_ROW(rtc_plant, lawp), \
     RTC_ROW(rtc_plant, compliant), RTC_ROW(rtc_plant, rq), RTC_ROW(rtc_plant, rv), RTC_ROW(rtc_plant, rinertia), \
-    RTC_SIZE(rtc_plant), \
+    RTC_SIZE(rtc_plant), RTC_FRICTION_LAYOUT, \
     RTC_ROW(rtc_core, step), RTC_ROW(rtc_core, m), RTC_ROW(rtc_core, d), RTC_ROW(rtc_core, qpos), \
     RTC_ROW(rtc_core, qvel), RTC_ROW(rtc_core, ctrl), RTC_ROW(rtc_core, dist), \
     RTC_ROW(rtc_core, ubase), RTC_ROW(rtc_core, refs), RTC_ROW(rtc_core, rows), \

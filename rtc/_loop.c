@@ -470,3 +470,23 @@ long rtc_layout(const char *type, const char *field)
 {
     return rtc_layout_lookup(rtc_layout_rows, sizeof rtc_layout_rows / sizeof rtc_layout_rows[0], type, field);
 }
+
+/* The friction laws' rows (rtc.plant.friction.laws reads them): law i, or NULL past the last. */
+const rtc_friction_law *rtc_friction_law_info(int i)
+{
+    return i >= 0 && i < RTC_LAW_COUNT ? &rtc_friction_laws[i] : NULL;
+}
+
+/* The bounds of law `law` with its parameters p at rate v [rad/s]: out[0] against positive motion,
+   out[1] against negative (rtc.plant.friction.FrictionSpec.bounds). */
+void rtc_friction_bound(int law, const double *p, double cpos, double cneg, double v, double *out)
+{
+    if (law < 0 || law >= RTC_LAW_COUNT) { out[0] = out[1] = NAN; return; }
+    rtc_friction_bounds(law, p, cpos, cneg, v, &out[0], &out[1]);
+}
+
+/* RTC_FRICTION_PARAMS: the room for a law's parameters in rtc_friction_law (Python's mirror reads it). */
+int rtc_friction_params(void)
+{
+    return RTC_FRICTION_PARAMS;
+}

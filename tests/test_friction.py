@@ -7,6 +7,7 @@ torque held per 1 ms period as the loop holds it. Per period the slip motion has
 """
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -25,7 +26,7 @@ from rtc.sea.waves import StillSea
 
 
 _exact = stick_slip_reference
-COULOMB = replace(PUMA560, static_ratio=(1.0, 1.0))  # what the closed-form reference solves
+COULOMB = replace(PUMA560, law="coulomb", parameters=())  # what the closed-form reference solves
 
 
 def _rtc(taus, friction):
@@ -151,8 +152,9 @@ def test_static_friction_and_the_stribeck_curve_match_an_event_driven_solution()
     taus = 40.0 * np.sin(2.0 * np.arange(n) * dt)  # beyond the static 32.2 / 35.4 N m both ways
     x, v, psi, J = _rtc(taus, PUMA560)
     f = PUMA560
+    ratio, vs = f.parameter("static_ratio")[0], f.parameter("stribeck_velocity")[0]
     xe, ve = _stribeck_reference(taus, dt, J, f.viscous[0], (f.coulomb_pos[0], f.coulomb_neg[0]),
-                                 (f.static_pos[0], f.static_neg[0]), f.stribeck_velocity[0])
+                                 (ratio * f.coulomb_pos[0], ratio * f.coulomb_neg[0]), vs)
     stuck = ve == 0.0
     assert 0.2 < stuck.mean() < 0.8 and np.abs(xe).max() > 1.0
     # breakaway happens where the static level says, not at Coulomb: against the Coulomb-only run
@@ -162,3 +164,61 @@ def test_static_friction_and_the_stribeck_curve_match_an_event_driven_solution()
     err = np.abs(x - xe).max()
     assert err < 1e-3 * np.abs(xe).max(), err  # measured 3.2e-4 rad on a 1.43 rad swing (2.0e-3 w/o the corrector)
     assert np.abs(v[stuck]).max() < 2e-3  # measured 4.4e-4 rad/s
+
+
+# --- the laws of rtc/_friction.h as Python, the scenario and its reference see them -------------
+
+def test_stribeck_bounds_are_the_survey_curve():
+    """FrictionSpec.bounds (the compiled step's own function) against Armstrong-Hélouvry et al.'s
+    Eq. 2 with exponent 2, written here: F_c + (F_s - F_c) exp(-(v/v_s)^2) per direction."""
+    f = FrictionSpec(viscous=(1.0, 2.0), coulomb_pos=(10.0, 4.0), coulomb_neg=(12.0, 3.0), law="stribeck",
+                     parameters={"static_ratio": (1.5, 2.0), "stribeck_velocity": (0.02, 0.05)})
+    for v in (0.0, 0.01, -0.03, 0.1, 1.0):
+        pos, neg = f.bounds(v)
+        for j, (fs, vs) in enumerate(((1.5, 0.02), (2.0, 0.05))):
+            e = math.exp(-(v / vs) ** 2)
+            assert pos[j] == pytest.approx(f.coulomb_pos[j] * (1 + (fs - 1) * e), rel=1e-14)
+            assert neg[j] == pytest.approx(f.coulomb_neg[j] * (1 + (fs - 1) * e), rel=1e-14)
+    c = FrictionSpec(viscous=(0, 0), coulomb_pos=(10.0, 4.0), coulomb_neg=(12.0, 3.0), law="coulomb")
+    assert c.bounds(0.0) == c.bounds(5.0) == ((10.0, 4.0), (12.0, 3.0))
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(law="dahl"), r"friction.law must be one of \['coulomb', 'stribeck'"),
+    (dict(law="coulomb", parameters={"static_ratio": 1.2}), "static_ratio is not a parameter of law 'coulomb'"),
+    (dict(parameters={"static_ratio": 0.5}), r"friction.static_ratio must be >= 1 .*\[0.5, 0.5\]"),
+    (dict(parameters={"stribeck_velocity": (0.01, 0.0)}), r"friction.stribeck_velocity must be > 0"),
+    (dict(parameters={"stribeck_velocity": (0.01, float("inf"))}), "finite"),
+])
+def test_bad_law_or_law_parameter(kwargs, match):
+    from rtc.errors import ScenarioError
+
+    with pytest.raises(ScenarioError, match=match):
+        FrictionSpec(viscous=(0, 0), coulomb_pos=(1, 1), coulomb_neg=(1, 1), **kwargs)
+
+
+def test_every_law_is_in_the_schema_the_reference_and_a_scenario():
+    """A law declared in rtc/_friction.h reaches the scenario keys, the docs and a run with nothing
+    else changed: each law with its presets loads, round-trips and runs; a key of another law is refused."""
+    from rtc.errors import ScenarioError
+    from rtc.plant.friction import laws
+    from rtc.simulation import scenario
+
+    docs = (Path(__file__).resolve().parents[1] / "docs" / "scenarios.md").read_text(encoding="utf-8")
+    table = docs[docs.index("### Friction laws"):]
+    keys = set(scenario.keys("friction"))
+    every_key = {q.key for lw in laws().values() for q in lw.parameters}
+    assert {"coulomb", "stribeck"} <= set(laws())
+    for lw in laws().values():
+        assert f"| `{lw.name}` |" in table and lw.source and lw.meaning
+        assert {q.key for q in lw.parameters} <= keys
+        for q in lw.parameters:  # the preset is valid and the range is enforced
+            assert q.check("p", (q.preset, q.preset)) == (q.preset, q.preset)
+        sc = scenario.from_dict({"duration": 0.05, "realistic": True, "friction": {"law": lw.name}}, source="t.toml")
+        assert sc.realism.friction.law == lw.name
+        assert scenario.from_dict(sc.to_dict(), source="t.toml").realism == sc.realism
+        log = scenario.closed_loop(sc).run()
+        assert np.isfinite(log.q).all()
+        if other := sorted(every_key - {q.key for q in lw.parameters}):
+            with pytest.raises(ScenarioError, match=f"t.toml: friction.{other[0]} is not a parameter of law"):
+                scenario.from_dict({"duration": 1.0, "friction": {"law": lw.name, other[0]: 1.0}}, source="t.toml")

@@ -402,6 +402,8 @@ def test_every_key_the_validators_accept_is_documented_and_no_other():
         "Sea sine table": [{"sea": {"type": "regular", "roll": z}},
                            {"sea": {"type": "multisine", "heave": [z]}}],
         "`[sea.raos]`": [{"sea": {**irregular, "raos": z}}],
+        "`[sensors]`": [{"sensors": z}], "`[motors]`": [{"motors": z}], "`[friction]`": [{"friction": z}],
+        "`[compliance]`": [{"compliance": z}],
         "`[sea.raos.DOF]` (`heave`, `roll`, `pitch`, `yaw`)": [{"sea": {**irregular, "raos": {"yaw": z}}}],
     }
     signal_types = _types({"reference": {"theta": {"type": "zzz"}}})

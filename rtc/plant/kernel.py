@@ -173,9 +173,84 @@ class _Plant(ctypes.Structure):
                 ("zeta", ctypes.c_double), ("gamma", ctypes.c_double), ("p", ctypes.c_double),
                 ("eta", ctypes.c_double), ("dt", ctypes.c_double), ("qacc", _D),
                 ("held", _I * 2), ("anchor", ctypes.c_double * 2),
-                ("stribeck_on", _I), ("spos", ctypes.c_double * 2), ("sneg", ctypes.c_double * 2),
-                ("vs", ctypes.c_double * 2),
+                ("law", _I), ("lawp", _D),
                 ("compliant", _I), ("rq", _I * 2), ("rv", _I * 2), ("rinertia", ctypes.c_double * 2)]
+
+
+class _LawParam(ctypes.Structure):
+    """Mirror of ``rtc_friction_param`` in rtc/_friction.h."""
+
+    _fields_ = [("key", ctypes.c_char_p), ("unit", ctypes.c_char_p), ("meaning", ctypes.c_char_p),
+                ("preset", ctypes.c_double), ("low", ctypes.c_double), ("high", ctypes.c_double),
+                ("low_open", _I)]
+
+
+def _law_mirror(room: int) -> type[ctypes.Structure]:
+    """Mirror of ``rtc_friction_law`` in rtc/_friction.h, with room for ``room`` parameters
+    (``RTC_FRICTION_PARAMS``, which the library exports)."""
+
+    class _Law(ctypes.Structure):
+        _fields_ = [("name", ctypes.c_char_p), ("meaning", ctypes.c_char_p), ("source", ctypes.c_char_p),
+                    ("rate_dependent", _I), ("n", _I), ("p", _LawParam * room)]
+
+    return _Law
+
+
+def friction_laws() -> list[dict]:
+    """The friction laws of rtc/_friction.h, in their C order (the index is the law's id).
+
+    Each: ``name``, ``meaning``, ``source`` (str), ``rate_dependent`` (bool) and ``parameters``, a list
+    of dicts ``key``, ``unit``, ``meaning`` (str), ``preset``, ``low``, ``high`` (float), ``low_open`` (bool).
+    """
+    info = _friction_law_info()
+    out, i = [], 0
+    while law := info(i):
+        law = law.contents
+        out.append({"name": law.name.decode(), "meaning": law.meaning.decode(), "source": law.source.decode(),
+                    "rate_dependent": bool(law.rate_dependent),
+                    "parameters": [{"key": q.key.decode(), "unit": q.unit.decode(), "meaning": q.meaning.decode(),
+                                    "preset": q.preset, "low": q.low, "high": q.high, "low_open": bool(q.low_open)}
+                                   for q in law.p[:law.n]]})
+        i += 1
+    return out
+
+
+@lru_cache(maxsize=1)
+def _friction_law_info():
+    lib = _library()
+    if lib is None:
+        raise ImportError("rtc's compiled library (rtc._loop) is missing: reinstall rtc (pip install -e .)")
+    so = ctypes.CDLL(importlib.util.find_spec("rtc._loop").origin)
+    room = so.rtc_friction_params
+    room.restype, room.argtypes = _I, []
+    law = _law_mirror(room())
+    check_layout(so, _LawParam, "rtc_friction_param")
+    check_layout(so, law, "rtc_friction_law")
+    info = so.rtc_friction_law_info
+    info.restype, info.argtypes = ctypes.POINTER(law), [_I]
+    return info
+
+
+def friction_bounds(law: int, params: np.ndarray, coulomb_pos: float, coulomb_neg: float,
+                    rate: float) -> tuple[float, float]:
+    """The bounds [N m] of friction law ``law`` (its index in :func:`friction_laws`) with its
+    ``params`` (one joint's, float64) at joint rate ``rate`` [rad/s]: (against positive motion,
+    against negative motion). The compiled step's own function (rtc/_friction.h)."""
+    fn = _friction_bound()
+    p = np.ascontiguousarray(params, dtype=np.float64)
+    out = np.empty(2)
+    fn(int(law), _ptr(p) if p.size else ctypes.cast(None, _D), float(coulomb_pos), float(coulomb_neg),
+       float(rate), _ptr(out))
+    return float(out[0]), float(out[1])
+
+
+@lru_cache(maxsize=1)
+def _friction_bound():
+    _friction_law_info()
+    fn = ctypes.CDLL(importlib.util.find_spec("rtc._loop").origin).rtc_friction_bound
+    fn.restype = None
+    fn.argtypes = [_I, _D, ctypes.c_double, ctypes.c_double, ctypes.c_double, _D]
+    return fn
 
 
 class _Core(ctypes.Structure):
@@ -248,7 +323,11 @@ class CompiledStep:
         if plant is not None:  # keys: the rtc_plant fields to set (see rtc.simulation.stepping.StepCore)
             pl = _Plant()
             for key, value in plant.items():
-                if isinstance(value, (tuple, list)):
+                if isinstance(value, np.ndarray):  # a pointer field (lawp): the array is kept alive here
+                    value = np.ascontiguousarray(value, dtype=np.float64)
+                    self._keep.append(value)
+                    setattr(pl, key, _ptr(value))
+                elif isinstance(value, (tuple, list)):
                     getattr(pl, key)[:] = list(value)
                 else:
                     setattr(pl, key, value)

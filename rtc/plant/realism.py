@@ -43,7 +43,8 @@ TABLE_KEYS = {
     "sensors": ("enabled", "counts_per_rev", "noise_rad", "latency", "rate", "rate_bandwidth", "seed",
                 "count_offset"),
     "motors": ("enabled", "torque_limit", "time_constant", "rotor_inertia", "antiwindup"),
-    "friction": ("enabled", "viscous", "coulomb_pos", "coulomb_neg", "static_ratio", "stribeck_velocity",
+    "friction": ("enabled", "viscous", "coulomb_pos", "coulomb_neg", "law",
+                 *dict.fromkeys(q.key for lw in _friction.laws().values() for q in lw.parameters),
                  "compensation", "observer", "observer_bandwidth", "observer_model_scale"),
     "compliance": ("enabled", "stiffness", "damping", "deflection_compensation"),
 }
@@ -89,8 +90,8 @@ class Realism:
             "rotor_inertia": list(m.rotor_inertia), "antiwindup": self.antiwindup}
         out["friction"] = off if f is None else {
             "enabled": True, "viscous": list(f.viscous), "coulomb_pos": list(f.coulomb_pos),
-            "coulomb_neg": list(f.coulomb_neg), "static_ratio": list(f.static_ratio),
-            "stribeck_velocity": list(f.stribeck_velocity), "compensation": self.friction_compensation,
+            "coulomb_neg": list(f.coulomb_neg), "law": f.law, **{k: list(v) for k, v in f.parameters},
+            "compensation": self.friction_compensation,
             "observer": self.observer, "observer_bandwidth": self.observer_bandwidth,
             "observer_model_scale": self.observer_model_scale}
         c = self.compliance
@@ -179,10 +180,13 @@ def from_tables(source: str, realistic: Any, tables: dict[str, Any]) -> Realism:
                     if isinstance(v, bool) or not isinstance(v, (int, float)) or not (v > 0 and v < float("inf")):
                         raise ScenarioError(f"friction.{k} must be a number > 0, got {v!r}")
                     out[k] = float(v)
-            for k in ("viscous", "coulomb_pos", "coulomb_neg", "static_ratio", "stribeck_velocity"):
-                if k in t:
-                    t[k] = _pair(f"friction.{k}", t[k])
-            out["friction"] = replace(_friction.PUMA560, **t)
+            preset = _friction.PUMA560
+            law = t.pop("law", preset.law)
+            levels = {k: _pair(f"friction.{k}", t.pop(k)) if k in t else getattr(preset, k)
+                      for k in ("viscous", "coulomb_pos", "coulomb_neg")}
+            # what is left is the law's parameters (FrictionSpec names a key of another law)
+            out["friction"] = _friction.FrictionSpec(
+                **levels, law=law, parameters={k: _pair(f"friction.{k}", v) for k, v in t.items()})
         if tables.get("compliance") is None and ("motors" not in out or min(out["motors"].rotor_inertia) <= 0):
             pass  # the preset's compliance needs the motors' rotors: without them the joints stay rigid
         elif (t := table_on("compliance")) is not None:

@@ -35,7 +35,7 @@ from rtc.conventions import ARM_JOINTS, BaseProfile, JointSignalSource
 from rtc.errors import Diverged, ModelError  # noqa: F401  (Diverged: raised here)
 from rtc.plant import kernel
 from rtc.plant.base import BaseSampler, base_controls, check_profile, servo_gains, set_base_state
-from rtc.plant.friction import FrictionSpec
+from rtc.plant.friction import FrictionSpec, laws
 from rtc.plant.kernel import Status
 from rtc.plant.model import ArmModel
 from rtc.plant.motors import MotorSpec, lag_factors
@@ -300,9 +300,8 @@ def _plant_fields(arm: ArmModel, motors: MotorSpec | None, friction: FrictionSpe
         out["decay"], out["mean"] = lag_factors(motors.time_constant, arm.timestep)
     if friction is not None:
         out["fpos"], out["fneg"] = friction.coulomb_pos, friction.coulomb_neg
-        out["stribeck_on"] = int(friction.has_stribeck)
-        out["spos"], out["sneg"] = friction.static_pos, friction.static_neg
-        out["vs"] = friction.stribeck_velocity
+        out["law"] = laws()[friction.law].index  # the law's bounds (rtc/_friction.h) and its parameters
+        out["lawp"] = friction.law_parameters()
     return out
 
 

@@ -255,7 +255,7 @@ def friction_error(overrides: dict[str, Any] | None = None, *, duration: float =
     from rtc.simulation import signals
     from rtc.simulation.stepping import StepCore
 
-    PUMA560 = replace(PUMA560, static_ratio=(1.0, 1.0))  # the Coulomb model the closed form solves
+    PUMA560 = replace(PUMA560, law="coulomb", parameters=())  # the Coulomb model the closed form solves
 
     arm = ArmModel(path, **{**(overrides or {}), "damping": PUMA560.viscous})
     c = arm.constants

@@ -315,9 +315,9 @@ def _friction_levels(sc, joint: int) -> dict[str, float] | None:
     s = sc.realism.sensors
     out: dict[str, float] = {}
     if f is not None:
-        fc = 0.5 * (float(f.coulomb_pos[joint]) + float(f.coulomb_neg[joint]))
-        out["coulomb"] = fc
-        out["static"] = fc * float(f.static_ratio[joint])
+        out["coulomb"] = 0.5 * (float(f.coulomb_pos[joint]) + float(f.coulomb_neg[joint]))
+        pos, neg = f.bounds(0.0)  # the law's breakaway levels
+        out["static"] = 0.5 * (pos[joint] + neg[joint])
     if s is not None and s.counts_per_rev is not None:
         out["encoder_step"] = 2.0 * math.pi / float(s.counts_per_rev[joint])
     return out

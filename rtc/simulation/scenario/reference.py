@@ -73,6 +73,17 @@ _TABLE_DOC = {
            "`latency` control periods. A figure is one number for all four DOFs or a list "
            "[heave, roll, pitch, yaw]; the defaults are the Kongsberg Seatex MRU 5 class (cited in "
            "rtc/sea/mru.py); zeros and `latency = 0` give an ideal MRU.",
+    "sensors": "The joint sensors the controller reads (rtc.plant.sensors): quantised encoders, noise, latency "
+               "and the rate estimate. Left out: exact angles and rates, or the PUMA 560's with `realistic = "
+               "true`. A pair is (theta, psi); one number sets both.",
+    "motors": "The motors between the command and the joints (rtc.plant.motors): torque limit, current-loop "
+              "lag, rotor inertia. Left out: instant, unlimited torque, or the PUMA 560's with `realistic`.",
+    "friction": "Joint friction (rtc.plant.friction): viscous plus the discrete stick whose bounds the law "
+                "gives (the laws are listed below), and what the controller does about it. Left out: the "
+                "model's damping only, or the PUMA 560's friction with `realistic`.",
+    "compliance": "Joint compliance (rtc.plant.compliance): each joint a two-mass drive, the motor, friction "
+                  "and encoder on the rotor. Needs the motors' rotor inertia. Left out: rigid joints, or "
+                  "the assumed PUMA 560 values with `realistic`.",
 }
 
 # Signal keys of rtc.simulation.signals.from_dict: (type, unit as a reference, unit as a disturbance, meaning)
@@ -241,6 +252,18 @@ def _model_section() -> list[str]:
             "", *_md_table(_HEADER, rows)]
 
 
+def _friction_laws_section() -> list[str]:
+    from rtc.plant.friction import laws
+
+    rows = [[f"`{lw.name}`", lw.meaning, ", ".join(f"`{q.key}`" for q in lw.parameters) or "none", lw.source]
+            for lw in laws().values()]
+    return ["### Friction laws", "",
+            "`[friction] law` picks the stick's bounds F(v) against each direction of motion, from the Coulomb "
+            "levels and the law's parameters (declared with their presets and ranges in `rtc/_friction.h`; "
+            "a key of another law than the one picked is an error).", "",
+            *_md_table(("law", "curve", "parameters", "source"), rows)]
+
+
 def _described(docs: Mapping[str, Any], key: str, where: str) -> Any:
     """``docs[key]``; a key a validator accepts but the reference does not describe is an error."""
     if key not in docs:
@@ -369,6 +392,10 @@ def reference_markdown() -> str:
     lines += _sea_section()
     lines += _schema_section("metrics")
     lines += _schema_section("mru")
+    for t in ("sensors", "motors", "friction"):
+        lines += _schema_section(t)
+    lines += _friction_laws_section()
+    lines += _schema_section("compliance")
     return "\n".join(lines).rstrip("\n") + "\n"
 
 

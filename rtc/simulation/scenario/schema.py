@@ -71,6 +71,32 @@ class Key:
         return "> 0" if self.positive else ""
 
 
+def _friction_law_keys() -> tuple[Key, ...]:
+    """``[friction] law`` and its laws' parameters, from the laws rtc/_friction.h declares
+    (rtc.plant.friction.laws): a new law brings its keys, ranges and presets with it."""
+    from rtc.plant.friction import PUMA560, laws
+
+    table = laws()
+    out = [Key("friction", "law", "string", "the friction law: the stick's bounds as a function of the joint "
+               "rate (rtc/_friction.h; the laws and their sources are listed below)", default=PUMA560.law,
+               choices=tuple(table))]
+    uses: dict[str, list] = {}
+    for lw in table.values():
+        for q in lw.parameters:
+            uses.setdefault(q.key, []).append((lw.name, q))
+    for key, rows in uses.items():
+        q = rows[0][1]
+        names = ", ".join(f"`{n}`" for n, _ in rows)
+        presets = {r.preset for _, r in rows}
+        allowed = {r.allowed for _, r in rows}
+        out.append(Key(
+            "friction", key, "number or pair", f"{q.meaning} (law {names})", unit=q.unit,
+            default=[q.preset, q.preset] if len(presets) == 1 else None,
+            default_doc="" if len(presets) == 1 else "; ".join(f"{n}: `{r.preset:g}`" for n, r in rows),
+            allowed=allowed.pop() if len(allowed) == 1 else "; ".join(f"{n}: {r.allowed}" for n, r in rows)))
+    return tuple(out)
+
+
 _GENERATOR_DOC = ", ".join(f'"{g}"' for g in GENERATORS) + ', "sine:W" (W > 0 [rad/s])'
 
 SCHEMA: tuple[Key, ...] = (
@@ -244,10 +270,7 @@ SCHEMA: tuple[Key, ...] = (
         unit="N m", default=[24.7314, 13.5847], allowed=">= 0"),
     Key("friction", "coulomb_neg", "number or pair", "Coulomb friction opposing negative motion",
         unit="N m", default=[27.2358, 7.6549], allowed=">= 0"),
-    Key("friction", "static_ratio", "number or pair", "static (breakaway) over Coulomb friction; the Stribeck "
-        "curve joins them (rtc.plant.friction; PUMA 560 value assumed)", default=[1.3, 1.3], allowed=">= 1 (1: pure Coulomb)"),
-    Key("friction", "stribeck_velocity", "number or pair", "Stribeck velocity v_s of the curve "
-        "F_c + (F_s - F_c) exp(-(v/v_s)^2) (assumed)", unit="rad/s", default=[0.01, 0.01], positive=True),
+    *_friction_law_keys(),
     Key("friction", "compensation", "string", "friction the controller adds to its command, from "
         "the measured or the reference rate", default="none", choices=("none", "measured", "reference")),
     Key("friction", "observer", "string", "a disturbance observer on the controller's torque: estimates the "

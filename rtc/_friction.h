@@ -39,7 +39,7 @@ typedef struct {
     rtc_friction_param p[RTC_FRICTION_PARAMS];
 } rtc_friction_law;
 
-enum rtc_friction_law_id { RTC_LAW_COULOMB, RTC_LAW_STRIBECK, RTC_LAW_COUNT };
+enum rtc_friction_law_id { RTC_LAW_COULOMB, RTC_LAW_STRIBECK, RTC_LAW_LORENTZIAN, RTC_LAW_COUNT };
 
 static const rtc_friction_law rtc_friction_laws[RTC_LAW_COUNT] = {
     [RTC_LAW_COULOMB] = {
@@ -53,8 +53,17 @@ static const rtc_friction_law rtc_friction_laws[RTC_LAW_COUNT] = {
         "paper's PIDs begin to hunt, 0.01 rad/s is inside the survey's 1e-3 .. 1e-1 rad/s)", 1, 2, {
             {"static_ratio", "", "static (breakaway) over Coulomb friction F_s / F_c (1: pure Coulomb)",
              1.3, 1.0, INFINITY, 0},
-            {"stribeck_velocity", "rad/s", "Stribeck velocity v_s: where the curve has fallen 63 % of "
-             "the way from F_s to F_c", 0.01, 0.0, INFINITY, 1}}},
+            {"stribeck_velocity", "rad/s", "Stribeck velocity v_s: the rate over which the curve "
+             "falls from F_s towards F_c", 0.01, 0.0, INFINITY, 1}}},
+    [RTC_LAW_LORENTZIAN] = {
+        "lorentzian", "the Stribeck curve in Lorentzian form F(v) = F_c + (F_s - F_c) / (1 + (v/v_s)^2), "
+        "F_s = static_ratio F_c: the same breakaway, a slower fall towards Coulomb (1/v^2, not exp(-v^2))",
+        "Hess & Soom, ASME J. Tribology 112(1) 1990; with the exponential form in Olsson, Astrom, Canudas de "
+        "Wit, Gafvert & Lischinsky, Eur. J. Control 4(3) 1998; presets as for stribeck (assumed)", 1, 2, {
+            {"static_ratio", "", "static (breakaway) over Coulomb friction F_s / F_c (1: pure Coulomb)",
+             1.3, 1.0, INFINITY, 0},
+            {"stribeck_velocity", "rad/s", "Stribeck velocity v_s: the rate over which the curve "
+             "falls from F_s towards F_c", 0.01, 0.0, INFINITY, 1}}},
 };
 
 /* The bounds pos, neg [N m] of law `law` with parameters p at rate v [rad/s]. */
@@ -67,6 +76,13 @@ static inline void rtc_friction_bounds(int law, const double *p, double cpos, do
         double e = exp(-(r * r));
         *pos = cpos + (p[0] * cpos - cpos) * e;
         *neg = cneg + (p[0] * cneg - cneg) * e;
+        return;
+    }
+    case RTC_LAW_LORENTZIAN: {
+        double r = v / p[1];
+        double l = 1.0 / (1.0 + r * r);
+        *pos = cpos + (p[0] * cpos - cpos) * l;
+        *neg = cneg + (p[0] * cneg - cneg) * l;
         return;
     }
     default:  /* RTC_LAW_COULOMB */

@@ -112,13 +112,14 @@ def test_a_stuck_joint_does_not_creep_under_rk4_on_a_heaving_sea():
     assert (wander < 2e-6).all(), wander  # measured 6.6e-8, 8.1e-7 rad
 
 
-def _stribeck_reference(taus, dt, J, b, fc, fs, vs):
-    """Event-driven J v' = tau - b v - s F(|v|), F = F_c + (F_s - F_c) exp(-(v/v_s)^2) (scipy solve_ivp,
-    rtol 1e-10), tau held per period; stuck while the torque stays within the static bounds."""
+def _stribeck_reference(taus, dt, J, b, fc, fs, vs, shape=lambda r: math.exp(-r * r)):
+    """Event-driven J v' = tau - b v - s F(|v|), F = F_c + (F_s - F_c) shape(v/v_s) (scipy solve_ivp,
+    rtol 1e-10; shape: exp(-r^2), the survey's exponential curve, unless given), tau held per period;
+    stuck while the torque stays within the static bounds."""
     x = v = 0.0
     s = 0.0  # 0: stuck, else the slip direction
     xs, vss = [0.0], [0.0]
-    F = [lambda w, k=k: fc[k] + (fs[k] - fc[k]) * math.exp(-(w / vs) ** 2) for k in (0, 1)]  # 0: +, 1: -
+    F = [lambda w, k=k: fc[k] + (fs[k] - fc[k]) * shape(w / vs) for k in (0, 1)]  # 0: +, 1: -
     for tau in taus:
         t, h = 0.0, dt
         while t < h:
@@ -222,3 +223,34 @@ def test_every_law_is_in_the_schema_the_reference_and_a_scenario():
         if other := sorted(every_key - {q.key for q in lw.parameters}):
             with pytest.raises(ScenarioError, match=f"t.toml: friction.{other[0]} is not a parameter of law"):
                 scenario.from_dict({"duration": 1.0, "friction": {"law": lw.name, other[0]: 1.0}}, source="t.toml")
+
+
+def test_the_lorentzian_law_matches_an_event_driven_solution():
+    """Hess & Soom's F_c + (F_s - F_c) / (1 + (v/v_s)^2), written here, against rtc's law of that name
+    (v_s = 0.1 rad/s, inside the survey's range, so the curve's shape matters): the reference also tells
+    it from the exponential curve with the same F_s and v_s."""
+    dt, n, ratio, vs = 1e-3, 4000, 1.3, 0.1
+    taus = 40.0 * np.sin(2.0 * np.arange(n) * dt)
+    f = replace(PUMA560, law="lorentzian", parameters={"static_ratio": ratio, "stribeck_velocity": vs})
+    x, v, psi, J = _rtc(taus, f)
+    fc = (f.coulomb_pos[0], f.coulomb_neg[0])
+    xe, ve = _stribeck_reference(taus, dt, J, f.viscous[0], fc, (ratio * fc[0], ratio * fc[1]), vs,
+                                 shape=lambda r: 1.0 / (1.0 + r * r))
+    stuck = ve == 0.0
+    assert 0.2 < stuck.mean() < 0.8 and np.abs(xe).max() > 1.0
+    err = np.abs(x - xe).max()
+    assert err < 1e-4, err  # measured 1.8e-5 rad on a 1.39 rad swing
+    xs, *_ = _rtc(taus, replace(f, law="stribeck"))
+    assert np.abs(xs - xe).max() > 100 * err  # measured 1.1e-2 rad: the laws differ, the reference sees it
+    assert np.abs(v[stuck]).max() < 2e-3  # measured 2.0e-4 rad/s
+
+
+def test_laws_sharing_a_key_mean_the_same_quantity():
+    """The schema shows a key two laws share once: its unit and meaning must be the same in each."""
+    from rtc.plant.friction import laws
+
+    seen = {}
+    for lw in laws().values():
+        for q in lw.parameters:
+            unit, meaning = seen.setdefault(q.key, (q.unit, q.meaning))
+            assert (q.unit, q.meaning) == (unit, meaning), (lw.name, q.key)

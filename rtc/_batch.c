@@ -42,10 +42,9 @@ typedef struct {
     int mode;               /* 0: torques [N m]; 1: normalized, times scale */
     int obs_size;           /* 16 (4 base joints) or 20 (6) */
     double scale[2], lo[2], hi[2];
-    double dt, half_dt;
+    double dt;
     long nk;                /* control steps per table chunk */
     long max_steps;         /* <= 0: no truncation */
-    long time_offset;       /* byte offset of mjData.time; < 0: the clock is not checked here */
     rtc_core *const *cores;
     const double *act;
     double *tau;
@@ -311,10 +310,7 @@ int rtc_vec_step(rtc_vec *v)
         rtc_core *c = v->cores[i];
         long k = ++v->k[i];
         double t = (double)k * v->dt;
-        int ok = v->status[i] == RTC_OK;
-        if (ok && v->time_offset >= 0)
-            ok = fabs(*(const double *)((const char *)c->d + v->time_offset) - t) <= v->half_dt;
-        if (!ok) {
+        if (v->status[i] != RTC_OK) {  /* RTC_CLOCK among them: the env's cores check the clock */
             v->python[i] = 1;
             continue;
         }
@@ -335,8 +331,8 @@ int rtc_vec_step(rtc_vec *v)
 static const rtc_layout_row rtc_layout_rows[] = {
     RTC_CORE_LAYOUT,
     RTC_ROW(rtc_vec, n), RTC_ROW(rtc_vec, mode), RTC_ROW(rtc_vec, obs_size), RTC_ROW(rtc_vec, scale),
-    RTC_ROW(rtc_vec, lo), RTC_ROW(rtc_vec, hi), RTC_ROW(rtc_vec, dt), RTC_ROW(rtc_vec, half_dt),
-    RTC_ROW(rtc_vec, nk), RTC_ROW(rtc_vec, max_steps), RTC_ROW(rtc_vec, time_offset),
+    RTC_ROW(rtc_vec, lo), RTC_ROW(rtc_vec, hi), RTC_ROW(rtc_vec, dt),
+    RTC_ROW(rtc_vec, nk), RTC_ROW(rtc_vec, max_steps),
     RTC_ROW(rtc_vec, cores), RTC_ROW(rtc_vec, act), RTC_ROW(rtc_vec, tau), RTC_ROW(rtc_vec, k),
     RTC_ROW(rtc_vec, k0), RTC_ROW(rtc_vec, bad_row), RTC_ROW(rtc_vec, steps),
     RTC_ROW(rtc_vec, pending), RTC_ROW(rtc_vec, python), RTC_ROW(rtc_vec, term),

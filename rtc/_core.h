@@ -94,6 +94,7 @@ static inline void rtc_computed_torque(const double m[8], double v0, double v1, 
  *
  * Returns RTC_OK; RTC_REFUSED tau not finite or not below ctrl_limit (nothing applied); RTC_BAD_RATE
  * a joint rate non-finite or not below rate_limit after the period (the caller runs the full check);
+ * RTC_CLOCK (where `time` is set) MuJoCo's clock is not (k0 + row + 1) period: it reset the state;
  * RTC_TABLES_END the next reference row is outside the tables (obs[4:8] and obs[16] not written).
  */
 /*
@@ -157,7 +158,17 @@ typedef struct {
     rtc_plant *plant;     /* motors and friction, or NULL */
     int mq[2], mv[2];     /* what the controller measures (rtc/_loop.c): the link joints (= aq, av), or the
                              motor rotors' hinges with a two-mass drive (the encoders are on the motor shafts) */
+    const double *time;   /* &mjData.time: checked after every period (RTC_CLOCK), or NULL: not checked here */
+    double period;        /* the control period [s]: after table row `row` the clock reads (k0 + row + 1) period */
+    long k0;              /* the control period of table row 0 */
 } rtc_core;
+
+/* MuJoCo's clock reads t to within half a physics or control step (it is reset, e.g. after a bad
+   acceleration, when it does not): the one clock check of every compiled loop. */
+static inline int rtc_clock_ok(const double *time, double t, double half_step)
+{
+    return fabs(*time - t) < half_step;  /* a NaN clock is not ok */
+}
 
 /* Motor: the torque applied over this physics step for the held command u (updates the lag). */
 static inline double rtc_motor(rtc_plant *pl, int i, double u)
@@ -234,6 +245,8 @@ static inline int rtc_core_step(const rtc_core *c, double tau0, double tau1, lon
     const double *qpos = c->qpos, *qvel = c->qvel;
     double w0 = qvel[c->av[0]], w1 = qvel[c->av[1]], lim = c->rate_limit;
     int status = (w0 > -lim && w0 < lim && w1 > -lim && w1 < lim) ? RTC_OK : RTC_BAD_RATE;
+    if (c->time && status == RTC_OK && !rtc_clock_ok(c->time, (double)(c->k0 + row + 1) * c->period, 0.5 * c->period))
+        status = RTC_CLOCK;  /* (the observation is still written) */
     double *o = c->obs;
     if (o) {
         o[0] = qpos[c->aq[0]]; o[1] = qpos[c->aq[1]]; o[2] = w0; o[3] = w1;
@@ -278,7 +291,8 @@ typedef struct { const char *type, *field; long offset; } rtc_layout_row;
     RTC_ROW(rtc_core, substeps), RTC_ROW(rtc_core, aq), RTC_ROW(rtc_core, av), RTC_ROW(rtc_core, nb), \
     RTC_ROW(rtc_core, bq), RTC_ROW(rtc_core, bv), RTC_ROW(rtc_core, ia), RTC_ROW(rtc_core, ib), \
     RTC_ROW(rtc_core, rate_limit), RTC_ROW(rtc_core, ctrl_limit), RTC_ROW(rtc_core, obs), \
-    RTC_ROW(rtc_core, plant), RTC_ROW(rtc_core, mq), RTC_ROW(rtc_core, mv), RTC_SIZE(rtc_core)
+    RTC_ROW(rtc_core, plant), RTC_ROW(rtc_core, mq), RTC_ROW(rtc_core, mv), RTC_ROW(rtc_core, time), \
+    RTC_ROW(rtc_core, period), RTC_ROW(rtc_core, k0), RTC_SIZE(rtc_core)
 
 static inline long rtc_layout_lookup(const rtc_layout_row *rows, long n, const char *type, const char *field)
 {

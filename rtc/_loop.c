@@ -190,7 +190,7 @@ static inline int rtc_period(rtc_run *r, double tau0, double tau1)
     r->log_i = i + 1;
     if (st == RTC_BAD_RATE) return RTC_BAD_RATE;
     double t = (double)(r->k0 + row + 1) * r->control_dt;
-    return fabs(*r->time - t) < r->half_step ? RTC_OK : RTC_CLOCK;
+    return rtc_clock_ok(r->time, t, r->half_step) ? RTC_OK : RTC_CLOCK;
 }
 
 /* One period of the generic loop: the torque of the Python controller, applied and booked. */

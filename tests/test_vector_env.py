@@ -124,21 +124,40 @@ def test_a_clock_jump_terminates_as_in_the_single_env():
     assert got["term"][50].tolist() == [False, True, False] and "MuJoCo reset the state" in got["why"][50, 1]
 
 
-def test_time_offset_reads_mujocos_clock():
+def test_the_compiled_step_reads_mujocos_clock():
+    """kernel.time_address is mjData.time; the env's compiled step checks it every period (RTC_CLOCK),
+    so a clock that MuJoCo (here: we) moved ends the episode as a reset, in one env and in the batch."""
     import ctypes
 
     import mujoco
 
-    from rtc.envs import vector
+    from rtc.envs.arm_on_vessel import ArmOnVesselEnv
+    from rtc.envs.vector import ArmOnVesselVectorEnv
+    from rtc.plant import kernel
     from rtc.plant.model import ArmModel
 
-    off = vector._time_offset()
-    assert off > 0
     arm = ArmModel()
     d = arm.make_data()
     for _ in range(7):
         mujoco.mj_step(arm.model, d)
-    assert ctypes.c_double.from_address(d._address + off).value == d.time == 7 * arm.timestep
+    assert ctypes.c_double.from_address(kernel.time_address(d)).value == d.time == 7 * arm.timestep
+    env = ArmOnVesselEnv()
+    env.reset(seed=0)
+    for k in range(3):
+        *_, term, _, info = env.step(np.zeros(2))
+        assert not term and info["t"] == pytest.approx((k + 1) * env.dt)
+    env.data.time += 0.4 * env.dt  # within half a period: still the period's clock
+    *_, term, _, info = env.step(np.zeros(2))
+    assert not term
+    env.data.time += 0.6 * env.dt
+    *_, term, _, info = env.step(np.zeros(2))
+    assert term and "MuJoCo reset the state" in info["divergence"]
+    venv = ArmOnVesselVectorEnv(num_envs=2)
+    venv.reset(seed=0)
+    venv.step(np.zeros((2, 2)))
+    venv.envs[1].data.time += env.dt
+    _, _, term, _, info = venv.step(np.zeros((2, 2)))
+    assert term.tolist() == [False, True] and "MuJoCo reset the state" in info["divergence"][1]
 
 
 def test_refused_torques_and_huge_ones_equal_single_envs():

@@ -472,7 +472,7 @@ class ArmOnVesselEnv(gymnasium.Env):
         self._core = StepCore(self.arm, self.data, references=ep["references"],
                               disturbances=ep["disturbances"], base=sea, substeps=self.frame_skip,
                               rate_limit=self.rate_limit, obs=self._buf, motors=self.realism.motors,
-                              friction=self.realism.friction)
+                              friction=self.realism.friction, clock=True)
         self._core.reset(q0, qd0)
         spec = self.realism.sensors
         if spec is not None:  # noise seeded from np_random (drawn last) when there is noise
@@ -534,7 +534,7 @@ class ArmOnVesselEnv(gymnasium.Env):
         why = None
         try:
             status = core.apply(tau, row)
-            if status == 2 or abs(self.data.time - core.k * self.dt) > self._half_dt:
+            if status == 2 or status == 5:  # BAD_RATE, CLOCK (rtc/_core.h): the full check says which
                 core.check(previous=self._qd_before)
         except Diverged as exc:
             why, status = exc.message, -1

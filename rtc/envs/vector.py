@@ -31,7 +31,6 @@ import os
 from functools import lru_cache, partial
 from typing import Any
 
-import mujoco
 import numpy as np
 import numpy.typing as npt
 from gymnasium.vector import AutoresetMode, VectorEnv
@@ -79,8 +78,7 @@ class _Vec(ctypes.Structure):
 
     _fields_ = [("n", ctypes.c_long), ("mode", ctypes.c_int), ("obs_size", ctypes.c_int),
                 ("scale", ctypes.c_double * 2), ("lo", ctypes.c_double * 2), ("hi", ctypes.c_double * 2),
-                ("dt", ctypes.c_double), ("half_dt", ctypes.c_double), ("nk", ctypes.c_long),
-                ("max_steps", ctypes.c_long), ("time_offset", ctypes.c_long),
+                ("dt", ctypes.c_double), ("nk", ctypes.c_long), ("max_steps", ctypes.c_long),
                 *((name, ctypes.c_void_p) for name in (
                     "cores", "act", "tau", "k", "k0", "bad_row", "steps", "pending", "python", "term",
                     "trunc", "status", "obs", "reward", "t", "idx")),
@@ -121,15 +119,6 @@ def pool_stats() -> dict[str, int]:
     if lib is not None:
         lib.rtc_pool_stats(out)
     return dict(zip(("jobs", "caller_arms", "worker_arms"), (int(x) for x in out)))
-
-
-@lru_cache(maxsize=1)
-def _time_offset() -> int:
-    """Byte offset of ``mjData.time`` in MuJoCo's struct (:func:`rtc.plant.kernel.time_address`, the one
-    place that finds it); -1 when not found (then Python steps the envs)."""
-    d = mujoco.MjData(mujoco.MjModel.from_xml_string("<mujoco/>"))
-    addr = kernel.time_address(d)
-    return -1 if addr is None else addr - d._address
 
 
 class ArmOnVesselVectorEnv(VectorEnv):
@@ -196,7 +185,7 @@ class ArmOnVesselVectorEnv(VectorEnv):
         self._obs, self._rew, self._t = np.zeros((n, m)), np.zeros(n), np.zeros(n)
         self._true = np.ones(n, dtype=np.bool_)
         # the C step covers torque and normalized actions on the compiled step, lean info, no sensors
-        self._fast = (_library() is not None and _time_offset() >= 0 and e0.action_mode != "residual"
+        self._fast = (_library() is not None and e0.action_mode != "residual"
                       and e0.realism.sensors is None and e0.info_mode == "lean")
         self._task = e0.task_reward  # the benchmark's bounded reward (rtc.envs.reward), or None
         self._vec: _Vec | None = None
@@ -239,9 +228,8 @@ class ArmOnVesselVectorEnv(VectorEnv):
         v.n, v.mode, v.obs_size = n, int(e0.action_mode == "normalized"), self._obs_size
         v.scale[:] = [e0._scale0, e0._scale1]
         v.lo[:], v.hi[:] = [e0._lo0, e0._lo1], [e0._hi0, e0._hi1]
-        v.dt, v.half_dt, v.nk = e0.dt, e0._half_dt, CHUNK_STEPS
+        v.dt, v.nk = e0.dt, CHUNK_STEPS
         v.max_steps = 0 if self.max_episode_steps is None else self.max_episode_steps
-        v.time_offset = _time_offset()
         self._cores = (ctypes.POINTER(kernel._Core) * n)()
         v.cores = ctypes.addressof(self._cores)
         for name in ("act", "tau", "k", "k0", "bad_row", "steps", "pending", "python", "term", "trunc",
@@ -327,7 +315,7 @@ class ArmOnVesselVectorEnv(VectorEnv):
                     if status[i] == Status.REFUSED:  # nothing was applied, the clock did not advance
                         core.k -= 1
                         core._bad_torque(self._tau[i, 0], self._tau[i, 1])
-                    elif status[i] == Status.BAD_RATE or abs(env.data.time - core.k * env.dt) > env._half_dt:
+                    elif status[i] == Status.BAD_RATE or status[i] == Status.CLOCK:  # the C step's checks
                         core.check(previous=previous)
                 except Diverged as exc:
                     why, env._ended = exc.message, True

@@ -183,8 +183,7 @@ class FrictionSpec:
         known = {q.key for q in lw.parameters}
         if unknown := sorted(set(given) - known):
             raise ScenarioError(f"friction.{unknown[0]} is not a parameter of law {lw.name!r} "
-                                f"(its parameters: {sorted(known) or 'none'}; dataclasses.replace with a new law needs "
-                                "parameters= too)")
+                                f"(its parameters: {sorted(known) or 'none'})")
         object.__setattr__(self, "parameters", tuple(
             (q.key, q.check(f"friction.{q.key}", _pair(given.get(q.key, q.preset)))) for q in lw.parameters))
 

@@ -264,7 +264,8 @@ class _Core(ctypes.Structure):
                 ("aq", _I * 2), ("av", _I * 2), ("nb", _I), ("bq", _I * MAX_BASE), ("bv", _I * MAX_BASE),
                 ("ia", _I * 2), ("ib", _I * MAX_BASE), ("rate_limit", ctypes.c_double),
                 ("ctrl_limit", ctypes.c_double),
-                ("obs", _D), ("plant", ctypes.POINTER(_Plant)), ("mq", _I * 2), ("mv", _I * 2)]
+                ("obs", _D), ("plant", ctypes.POINTER(_Plant)), ("mq", _I * 2), ("mv", _I * 2),
+                ("time", _D), ("period", ctypes.c_double), ("k0", _L)]
 
 
 @lru_cache(maxsize=1)
@@ -283,7 +284,7 @@ class CompiledStep:
     """The compiled twin of :meth:`rtc.simulation.stepping.StepCore.apply`: one control period in C.
 
     ``apply(tau0, tau1, row)`` returns the C status (:class:`Status`: OK, REFUSED, BAD_RATE,
-    TABLES_END). The tables are re-pointed with
+    TABLES_END, and CLOCK where ``clock_period`` [s] is given: MuJoCo's clock is not the period's). The tables are re-pointed with
     :meth:`set_tables` whenever a chunk is loaded; the arrays must stay alive meanwhile
     (this object keeps references to them). ``measured_qpos``, ``measured_dof``: the joints the
     controller reads in the compiled loops (rtc/_loop.c), the link joints when None; with a two-mass
@@ -294,7 +295,7 @@ class CompiledStep:
     def __init__(self, m: mujoco.MjModel, d: mujoco.MjData, *, arm_qpos, arm_dof, base_qpos, base_dof,
                  arm_actuators, base_actuators, substeps: int, rate_limit: float, ctrl_limit: float,
                  obs: np.ndarray | None = None, plant: dict | None = None, measured_qpos=None,
-                 measured_dof=None) -> None:
+                 measured_dof=None, clock_period: float | None = None) -> None:
         self._keep = [m, d, d.qpos, d.qvel, d.ctrl, obs]
         c = _Core()
         c.step = _library()[1]
@@ -319,6 +320,13 @@ class CompiledStep:
         if obs is not None and obs.size < 9 + 2 * nb:
             raise ValueError(f"obs must hold 9 + 2 nb = {9 + 2 * nb} doubles, got {obs.size}")
         c.obs = _ptr(obs) if obs is not None else ctypes.cast(None, _D)
+        c.time = ctypes.cast(None, _D)
+        if clock_period is not None:  # the step checks MuJoCo's clock (RTC_CLOCK)
+            addr = time_address(d)
+            if addr is None:
+                raise RuntimeError(f"rtc's compiled step cannot find mjData.time in MuJoCo {mujoco.__version__}'s "
+                                   "layout (rtc.plant.kernel.time_address)")
+            c.time, c.period = ctypes.cast(addr, _D), float(clock_period)
         self.plant = None
         if plant is not None:  # keys: the rtc_plant fields to set (see rtc.simulation.stepping.StepCore)
             pl = _Plant()
@@ -343,8 +351,9 @@ class CompiledStep:
         self._fn = _core_apply()
         self._tables: tuple = ()
 
-    def set_tables(self, dist: np.ndarray, ubase: np.ndarray, refs: np.ndarray) -> None:
-        """Point at a chunk's tables: dist (rows * substeps, 2), ubase (.., nb), refs (rows, 6)."""
+    def set_tables(self, dist: np.ndarray, ubase: np.ndarray, refs: np.ndarray, k0: int = 0) -> None:
+        """Point at a chunk's tables: dist (rows * substeps, 2), ubase (.., nb), refs (rows, 6); row 0
+        is control period ``k0`` (for the clock check)."""
         dist, ubase, refs = (np.ascontiguousarray(a, dtype=np.float64) for a in (dist, ubase, refs))
         if ubase.ndim != 2 or ubase.shape[1] != self._c.nb or ubase.shape[0] != dist.shape[0]:
             raise ValueError(f"ubase must have shape ({dist.shape[0]}, {self._c.nb}), got {ubase.shape}")
@@ -352,6 +361,7 @@ class CompiledStep:
         c = self._c
         c.dist, c.ubase, c.refs = _ptr(dist), _ptr(ubase), _ptr(refs)
         c.rows = refs.shape[0]
+        c.k0 = int(k0)
 
     def apply(self, tau0: float, tau1: float, row: int) -> int:
         return self._fn(self._cref, tau0, tau1, row)

@@ -93,12 +93,14 @@ class StepCore:
         rate_limit: joint rate [rad/s] beyond which the run diverged.
         obs: a (17,) buffer the compiled step it fills after each period with the
             env's observation and reward (see rtc/_loop.c).
+        clock: the compiled step checks MuJoCo's clock after every period (:meth:`apply` returns
+            CLOCK where it is not ``k`` control periods: MuJoCo reset the state).
     """
 
     def __init__(self, arm: ArmModel, data: mujoco.MjData, *, references: JointSignalSource,
                  disturbances: JointSignalSource, base: BaseProfile, substeps: int,
                  rate_limit: float = DEFAULT_RATE_LIMIT, obs: np.ndarray | None = None, motors: MotorSpec | None = None,
-                 friction: FrictionSpec | None = None) -> None:
+                 friction: FrictionSpec | None = None, clock: bool = False) -> None:
         self.arm, self.model, self.data = arm, arm.model, data
         self.references, self.disturbances, self.base = references, disturbances, base
         self.substeps, self.dt = int(substeps), arm.timestep
@@ -126,7 +128,8 @@ class StepCore:
             self.model, data, arm_qpos=arm.arm_qpos, arm_dof=arm.arm_dof, base_qpos=arm.base_qpos,
             base_dof=arm.base_dof, arm_actuators=arm.arm_actuators, base_actuators=arm.base_actuators,
             substeps=self.substeps, rate_limit=self.rate_limit, ctrl_limit=CONTROL_LIMIT, obs=obs,
-            plant=self._plant, measured_qpos=arm.sensor_qpos, measured_dof=arm.sensor_dof)
+            plant=self._plant, measured_qpos=arm.sensor_qpos, measured_dof=arm.sensor_dof,
+            clock_period=self.control_dt if clock else None)
 
     # -- episode --------------------------------------------------------------------------
     def reset(self, q0: np.ndarray, qd0: np.ndarray) -> None:
@@ -175,7 +178,7 @@ class StepCore:
         ubase = self.sampler.controls(k0 * sub, k1 * sub)
         refs = np.column_stack([r, rd, rdd])
         self.tables = SignalTables(k0, k1, tc, refs, dist, ubase, _first_bad(dist, ubase, self.arm.base_dofs))
-        self.compiled.set_tables(dist, ubase, refs)
+        self.compiled.set_tables(dist, ubase, refs, k0)
         return self.tables
 
     def table_row(self, k: int) -> int:
@@ -192,7 +195,8 @@ class StepCore:
 
         Returns:
             :class:`rtc.plant.kernel.Status`: OK, or BAD_RATE when a joint rate is then non-finite or
-            beyond ``rate_limit`` (call :meth:`check`), or (compiled with ``obs``) TABLES_END when
+            beyond ``rate_limit`` (call :meth:`check`), or (with ``clock``) CLOCK when MuJoCo's clock is
+            not the period's (call :meth:`check`), or (compiled with ``obs``) TABLES_END when
             the next reference row is beyond the tables (the caller fills the reference part of ``obs``).
 
         Raises:

@@ -41,6 +41,13 @@ typedef struct {
 
 enum rtc_friction_law_id { RTC_LAW_COULOMB, RTC_LAW_STRIBECK, RTC_LAW_LORENTZIAN, RTC_LAW_COUNT };
 
+/* The parameters of a Stribeck curve (F_s, v_s), the same quantities in every law that has one. */
+#define RTC_STRIBECK_PARAMS \
+    {"static_ratio", "", "static (breakaway) over Coulomb friction F_s / F_c (1: pure Coulomb)", \
+     1.3, 1.0, INFINITY, 0}, \
+    {"stribeck_velocity", "rad/s", "Stribeck velocity v_s: the rate over which the curve falls from F_s " \
+     "towards F_c", 0.01, 0.0, INFINITY, 1}
+
 static const rtc_friction_law rtc_friction_laws[RTC_LAW_COUNT] = {
     [RTC_LAW_COULOMB] = {
         "coulomb", "constant bounds F(v) = F_c (pure Coulomb friction)",
@@ -51,19 +58,13 @@ static const rtc_friction_law rtc_friction_laws[RTC_LAW_COUNT] = {
         "Armstrong-Helouvry, Dupont & Canudas de Wit, Automatica 30(7) 1994, Eq. 2 with exponent 2; "
         "the PUMA 560 presets are assumptions (no joint 1/2 measurement was found; 1.3 is where the "
         "paper's PIDs begin to hunt, 0.01 rad/s is inside the survey's 1e-3 .. 1e-1 rad/s)", 1, 2, {
-            {"static_ratio", "", "static (breakaway) over Coulomb friction F_s / F_c (1: pure Coulomb)",
-             1.3, 1.0, INFINITY, 0},
-            {"stribeck_velocity", "rad/s", "Stribeck velocity v_s: the rate over which the curve "
-             "falls from F_s towards F_c", 0.01, 0.0, INFINITY, 1}}},
+            RTC_STRIBECK_PARAMS}},
     [RTC_LAW_LORENTZIAN] = {
         "lorentzian", "the Stribeck curve in Lorentzian form F(v) = F_c + (F_s - F_c) / (1 + (v/v_s)^2), "
         "F_s = static_ratio F_c: the same breakaway, a slower fall towards Coulomb (1/v^2, not exp(-v^2))",
         "Hess & Soom, ASME J. Tribology 112(1) 1990; with the exponential form in Olsson, Astrom, Canudas de "
         "Wit, Gafvert & Lischinsky, Eur. J. Control 4(3) 1998; presets as for stribeck (assumed)", 1, 2, {
-            {"static_ratio", "", "static (breakaway) over Coulomb friction F_s / F_c (1: pure Coulomb)",
-             1.3, 1.0, INFINITY, 0},
-            {"stribeck_velocity", "rad/s", "Stribeck velocity v_s: the rate over which the curve "
-             "falls from F_s towards F_c", 0.01, 0.0, INFINITY, 1}}},
+            RTC_STRIBECK_PARAMS}},
 };
 
 /* The bounds pos, neg [N m] of law `law` with parameters p at rate v [rad/s]. */

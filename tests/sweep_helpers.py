@@ -5,6 +5,7 @@ Workers import this module by name, so it holds nothing but what they need.
 
 import os
 import signal
+import time
 import uuid
 from pathlib import Path
 
@@ -14,6 +15,10 @@ from rtc.studies import sweep
 TRACE_ENV = "RTC_TEST_SWEEP_TRACE"
 #: the sea seed whose point kills its worker process (SIGKILL), once per trace folder
 KILL_ENV = "RTC_TEST_SWEEP_KILL"
+#: a file: while it exists, a point that ends after the kill and two completed seeds waits before
+#: answering (the sweep is then certainly still running when the test interrupts it, however fast
+#: the points are)
+HOLD_ENV = "RTC_TEST_SWEEP_HOLD"
 
 
 def traced_metrics(log, sc):
@@ -28,6 +33,10 @@ def traced_metrics(log, sc):
             pass
         else:  # the worker dies mid-point: after simulating, before answering
             os.kill(os.getpid(), signal.SIGKILL)
+    hold = os.environ.get(HOLD_ENV)
+    if hold is not None and (trace / "killed").exists() and len(completions(trace)) >= 2:
+        while Path(hold).exists():
+            time.sleep(0.05)
     metrics = sweep.default_metrics(log, sc)
     (trace / f"done-{seed}-{os.getpid()}-{uuid.uuid4().hex}").touch()
     return metrics

@@ -16,7 +16,7 @@ import pytest
 from rtc.studies import reproduce, sweep
 from rtc.simulation import scenario
 from rtc.errors import ScenarioError
-from sweep_helpers import KILL_ENV, TRACE_ENV, completions, traced_metrics
+from sweep_helpers import HOLD_ENV, KILL_ENV, TRACE_ENV, completions, traced_metrics
 
 pytest.importorskip("dask")
 
@@ -286,7 +286,9 @@ def test_a_killed_worker_and_an_interrupted_sweep_lose_nothing(tmp_path, monkeyp
     trace, out = tmp_path / "trace", tmp_path / "sweep"
     trace.mkdir()
     grid = [{"sea.seed": s, "duration": 10.0} for s in range(1, 9)]
-    env = {**os.environ, TRACE_ENV: str(trace), KILL_ENV: "2",
+    hold = tmp_path / "hold"  # the later points wait on it: the signal meets a running sweep
+    hold.touch()
+    env = {**os.environ, TRACE_ENV: str(trace), KILL_ENV: "2", HOLD_ENV: str(hold),
            "PYTHONPATH": os.pathsep.join([str(Path(__file__).parent), os.environ.get("PYTHONPATH", "")])}
     code = (f"import sys\nfrom rtc.studies import sweep\nfrom sweep_helpers import traced_metrics\ntry:\n"
             f"    sweep.run_sweep({SEA!r}, {grid!r}, scheduler='processes', workers=2, "
@@ -296,7 +298,9 @@ def test_a_killed_worker_and_an_interrupted_sweep_lose_nothing(tmp_path, monkeyp
     try:
         deadline = time.monotonic() + 240
         while not ((trace / "killed").exists() and len(completions(trace)) >= 2):
-            assert proc.poll() is None and time.monotonic() < deadline, proc.stderr.read()
+            if proc.poll() is not None or time.monotonic() > deadline:  # (stderr: after the process ends)
+                proc.kill()
+                pytest.fail(f"the sweep ended or stalled before the kill and two points: {proc.communicate()[1]}")
             time.sleep(0.05)
         # two workers and the resource tracker; right after the kill the dead worker can be a zombie
         # whose replacement is not started yet, so wait (briefly) for the live set

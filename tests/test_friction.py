@@ -254,3 +254,14 @@ def test_laws_sharing_a_key_mean_the_same_quantity():
         for q in lw.parameters:
             unit, meaning = seen.setdefault(q.key, (q.unit, q.meaning))
             assert (q.unit, q.meaning) == (unit, meaning), (lw.name, q.key)
+
+
+def test_a_law_parameter_checks_both_ends_of_its_range():
+    from rtc.errors import ScenarioError
+    from rtc.plant.friction import LawParameter
+
+    q = LawParameter(key="exponent", unit="", meaning="m", preset=1.0, low=0.0, high=2.0, low_open=True)
+    assert q.allowed == "> 0 and <= 2" and q.check("friction.exponent", (2.0, 0.5)) == (2.0, 0.5)
+    for bad in ((0.0, 1.0), (1.0, 2.5)):
+        with pytest.raises(ScenarioError, match=r"friction.exponent must be > 0 and <= 2 \(theta, psi\)"):
+            q.check("friction.exponent", bad)

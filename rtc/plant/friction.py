@@ -62,7 +62,7 @@ import numpy as np
 from rtc.errors import ScenarioError
 from rtc.validation import finite_array
 
-__all__ = ["FrictionSpec", "FrictionLaw", "LawParameter", "laws", "PUMA560"]
+__all__ = ["FrictionSpec", "FrictionLaw", "LawParameter", "laws", "law", "PUMA560"]
 
 # Corke's Robotics Toolbox, mdl_puma560 (Corke & Armstrong-Hélouvry 1994): joints 1 and 2.
 _GEAR = (62.6111, 107.815)
@@ -92,7 +92,7 @@ class LawParameter:
 
     @property
     def allowed(self) -> str:
-        """The valid range in words (``"> 0"``, ``">= 1"``, ``"0 .. 2"``)."""
+        """The valid range in words (``"> 0"``, ``">= 1"``, ``">= 0 and <= 2"``)."""
         lo = f"{'>' if self.low_open else '>='} {self.low:g}"
         return lo if math.isinf(self.high) else f"{lo} and <= {self.high:g}"
 

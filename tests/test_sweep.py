@@ -290,17 +290,21 @@ def test_a_killed_worker_and_an_interrupted_sweep_lose_nothing(tmp_path, monkeyp
     hold.touch()
     env = {**os.environ, TRACE_ENV: str(trace), KILL_ENV: "2", HOLD_ENV: str(hold),
            "PYTHONPATH": os.pathsep.join([str(Path(__file__).parent), os.environ.get("PYTHONPATH", "")])}
-    code = (f"import sys\nfrom rtc.studies import sweep\nfrom sweep_helpers import traced_metrics\ntry:\n"
+    # SIGINT as in a terminal: a shell's background job (CI started with `&`) inherits it ignored, and a
+    # sweep leaves a signal it finds ignored alone
+    code = (f"import signal, sys\nsignal.signal(signal.SIGINT, signal.default_int_handler)\n"
+            f"from rtc.studies import sweep\nfrom sweep_helpers import traced_metrics\ntry:\n"
             f"    sweep.run_sweep({SEA!r}, {grid!r}, scheduler='processes', workers=2, "
             f"metrics=traced_metrics, out={str(out)!r})\n"
             f"except KeyboardInterrupt as e:\n    sys.exit(128 + getattr(e, 'signum', 2))\n")
     proc = subprocess.Popen([sys.executable, "-c", code], env=env, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 240
-        while not ((trace / "killed").exists() and len(completions(trace)) >= 2):
+        points = out / sweep.POINTS_DIR  # two points recorded by the sweep, not only run by its workers
+        while not ((trace / "killed").exists() and points.is_dir() and len(list(points.glob("*.json"))) >= 2):
             if proc.poll() is not None or time.monotonic() > deadline:  # (stderr: after the process ends)
                 proc.kill()
-                pytest.fail(f"the sweep ended or stalled before the kill and two points: {proc.communicate()[1]}")
+                pytest.fail(f"the sweep ended or stalled before the kill and two recorded points: {proc.communicate()[1]}")
             time.sleep(0.05)
         # two workers and the resource tracker; right after the kill the dead worker can be a zombie
         # whose replacement is not started yet, so wait (briefly) for the live set
@@ -346,7 +350,10 @@ def test_a_killed_worker_and_an_interrupted_sweep_lose_nothing(tmp_path, monkeyp
     monkeypatch.setenv(TRACE_ENV, str(tmp_path))
     reference = sweep.run_sweep(SEA, grid, scheduler="synchronous", metrics=traced_metrics,
                                 out=tmp_path / "reference")
-    assert _numbers(resumed) == _numbers(reference)
+    differ = [(i, {k for k in set(a) | set(b) if k != "wall_time" and json.dumps(a.get(k), sort_keys=True)
+                   != json.dumps(b.get(k), sort_keys=True)}, a.get("error"), b.get("error"))
+              for i, (a, b) in enumerate(zip(resumed, reference)) if _numbers([a]) != _numbers([b])]
+    assert not differ, (differ, recorded_seeds, counts)  # (index, fields, resumed error, reference error)
 
 
 # --- parallel efficiency ---------------------------------------------------------------------

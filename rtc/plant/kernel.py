@@ -202,7 +202,7 @@ def friction_laws() -> list[dict]:
     Each: ``name``, ``meaning``, ``source`` (str), ``rate_dependent`` (bool) and ``parameters``, a list
     of dicts ``key``, ``unit``, ``meaning`` (str), ``preset``, ``low``, ``high`` (float), ``low_open`` (bool).
     """
-    info = _friction_law_info()
+    info = _friction_functions()[0]
     out, i = [], 0
     while law := info(i):
         law = law.contents
@@ -215,28 +215,12 @@ def friction_laws() -> list[dict]:
     return out
 
 
-@lru_cache(maxsize=1)
-def _friction_law_info():
-    lib = _library()
-    if lib is None:
-        raise ImportError("rtc's compiled library (rtc._loop) is missing: reinstall rtc (pip install -e .)")
-    so = ctypes.CDLL(importlib.util.find_spec("rtc._loop").origin)
-    room = so.rtc_friction_params
-    room.restype, room.argtypes = _I, []
-    law = _law_mirror(room())
-    check_layout(so, _LawParam, "rtc_friction_param")
-    check_layout(so, law, "rtc_friction_law")
-    info = so.rtc_friction_law_info
-    info.restype, info.argtypes = ctypes.POINTER(law), [_I]
-    return info
-
-
 def friction_bounds(law: int, params: np.ndarray, coulomb_pos: float, coulomb_neg: float,
                     rate: float) -> tuple[float, float]:
     """The bounds [N m] of friction law ``law`` (its index in :func:`friction_laws`) with its
     ``params`` (one joint's, float64) at joint rate ``rate`` [rad/s]: (against positive motion,
     against negative motion). The compiled step's own function (rtc/_friction.h)."""
-    fn = _friction_bound()
+    fn = _friction_functions()[1]
     p = np.ascontiguousarray(params, dtype=np.float64)
     out = np.empty(2)
     fn(int(law), _ptr(p) if p.size else ctypes.cast(None, _D), float(coulomb_pos), float(coulomb_neg),
@@ -245,12 +229,21 @@ def friction_bounds(law: int, params: np.ndarray, coulomb_pos: float, coulomb_ne
 
 
 @lru_cache(maxsize=1)
-def _friction_bound():
-    _friction_law_info()
-    fn = ctypes.CDLL(importlib.util.find_spec("rtc._loop").origin).rtc_friction_bound
-    fn.restype = None
-    fn.argtypes = [_I, _D, ctypes.c_double, ctypes.c_double, ctypes.c_double, _D]
-    return fn
+def _friction_functions():
+    """(rtc_friction_law_info, rtc_friction_bound) of rtc._loop, the law mirror checked against the C."""
+    if _library() is None:
+        raise ImportError("rtc's compiled library (rtc._loop) is missing: reinstall rtc (pip install -e .)")
+    so = ctypes.CDLL(importlib.util.find_spec("rtc._loop").origin)
+    room = so.rtc_friction_params
+    room.restype, room.argtypes = _I, []
+    law = _law_mirror(room())
+    check_layout(so, _LawParam, "rtc_friction_param")
+    check_layout(so, law, "rtc_friction_law")
+    info, bound = so.rtc_friction_law_info, so.rtc_friction_bound
+    info.restype, info.argtypes = ctypes.POINTER(law), [_I]
+    bound.restype = None
+    bound.argtypes = [_I, _D, ctypes.c_double, ctypes.c_double, ctypes.c_double, _D]
+    return info, bound
 
 
 class _Core(ctypes.Structure):
